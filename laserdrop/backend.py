@@ -1,0 +1,110 @@
+"""The one place that calls ``ti.init``.
+
+Taichi falls back silently: ``ti.cuda`` on a machine without CUDA starts on x64, ``ti.gpu`` picks
+Mesa lavapipe on a CPU machine.  :func:`init` asks for one arch explicitly, reads back the arch
+Taichi really started on and refuses any difference.  It also checks that ``f64`` really computes in
+double precision on the chosen device (a probe kernel), so a backend without f64 is refused up front.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from .errors import BackendError
+
+ARCHS = ("cpu", "vulkan", "cuda")
+PRECISIONS = ("f32", "f64")
+
+# What Taichi reports for each arch we ask for (x64 and arm64 are both "cpu").
+_ACCEPTED = {"cpu": {"x64", "arm64"}, "vulkan": {"vulkan"}, "cuda": {"cuda"}}
+
+
+@dataclass(frozen=True)
+class Backend:
+    """The started backend: what was asked for and what Taichi reports."""
+
+    arch: str  # "cpu" | "vulkan" | "cuda"
+    precision: str  # "f32" | "f64"
+    taichi_arch: str  # Taichi's own name, e.g. "x64"
+    threads: int | None  # CPU threads (None: Taichi's default)
+
+    def describe(self) -> str:
+        t = f", {self.threads} threads" if self.threads else ""
+        return f"{self.arch} ({self.taichi_arch}{t}), {self.precision}"
+
+
+_current: Backend | None = None
+
+
+def current() -> Backend:
+    """The backend started by :func:`init` (raises if none was started)."""
+    if _current is None:
+        raise BackendError("no Taichi backend started: call laserdrop.backend.init() first")
+    return _current
+
+
+def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
+         debug: bool = False, quiet: bool = True) -> Backend:
+    """Start Taichi on ``arch`` with default float ``precision``; refuse silent fallbacks.
+
+    Calling it again with the same arguments is a no-op; with different ones Taichi is reset.
+    """
+    global _current
+    if arch not in ARCHS:
+        raise BackendError(f"arch={arch!r} is not allowed; choose one of {', '.join(ARCHS)}")
+    if precision not in PRECISIONS:
+        raise BackendError(f"precision={precision!r} is not allowed; choose one of {', '.join(PRECISIONS)}")
+    if threads is not None and threads < 1:
+        raise BackendError(f"threads={threads} is not allowed; it must be a positive integer")
+    want = Backend(arch, precision, "", threads)
+    if _current is not None and (_current.arch, _current.precision, _current.threads) == (
+            want.arch, want.precision, want.threads):
+        return _current
+
+    if quiet:
+        os.environ.setdefault("TI_LOG_LEVEL", "warn")
+    import taichi as ti
+    from taichi.lang import impl
+
+    if _current is not None:
+        ti.reset()
+    kwargs = dict(arch={"cpu": ti.cpu, "vulkan": ti.vulkan, "cuda": ti.cuda}[arch],
+                  default_fp={"f32": ti.f32, "f64": ti.f64}[precision],
+                  default_ip=ti.i32, debug=debug, offline_cache=True,
+                  log_level=ti.WARN if quiet else ti.INFO, random_seed=0)
+    if threads is not None:
+        kwargs["cpu_max_num_threads"] = threads
+    try:
+        ti.init(**kwargs)
+    except Exception as exc:  # Taichi raises assorted RuntimeErrors when a device is missing
+        raise BackendError(f"arch={arch!r} could not be started: {exc}") from exc
+    got = str(impl.current_cfg().arch).split(".")[-1]
+    if got not in _ACCEPTED[arch]:
+        ti.reset()
+        raise BackendError(f"arch={arch!r} is not available on this machine (Taichi fell back to {got!r}); "
+                           "install the driver or choose another --arch")
+    if precision == "f64" and not _f64_works(ti):
+        ti.reset()
+        raise BackendError(f"precision='f64' is not supported by arch={arch!r} on this device; use f32")
+    _current = Backend(arch, precision, got, threads)
+    return _current
+
+
+def _f64_works(ti) -> bool:
+    """Probe: does a kernel on this device keep 1 + 1e-12 apart from 1?"""
+    probe = ti.field(ti.f64, shape=())
+
+    @ti.kernel
+    def k(eps: ti.f64):
+        probe[None] = (1.0 + eps) - 1.0
+
+    k(1e-12)
+    return abs(probe[None] - 1e-12) < 1e-15
+
+
+def sync() -> None:
+    """Wait for all launched kernels (call before reading a timer)."""
+    import taichi as ti
+
+    ti.sync()

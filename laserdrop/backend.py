@@ -6,7 +6,6 @@ Taichi really started on and refuses any difference.  It also checks that ``f64`
 double precision on the chosen device (a probe kernel), so a backend without f64 is refused up front.
 """
 
-from __future__ import annotations
 
 import os
 from dataclasses import dataclass

@@ -8,7 +8,6 @@ Every function exists twice: numpy (float64, for set-up, tests and the exact sol
 (inside kernels; the parameters are compile-time constants of the :class:`Tait` instance).
 """
 
-from __future__ import annotations
 
 import numpy as np
 import taichi as ti
@@ -28,7 +27,7 @@ class Tait:
         self.p_floor = max(self.p_cut, -self.B)
 
     @classmethod
-    def from_config(cls, eos: dict) -> Tait:
+    def from_config(cls, eos: dict) -> "Tait":
         """Build from the ``[eos]`` table of a resolved scene."""
         return cls(eos["rho0"], eos["c0"], eos["n"], eos.get("B"), eos["p_cut"])
 

@@ -5,7 +5,6 @@ Dehnen & Aly (2012).  Each kernel gives ``w(r, h)`` and ``dw(r, h)`` = dW/dr as 
 numpy (float64) functions; ``dw`` <= 0.  Chosen by name from :data:`KERNELS`.
 """
 
-from __future__ import annotations
 
 import math
 

@@ -1,0 +1,70 @@
+"""ParticleSet: the Taichi fields that hold the particle state (structure of arrays).
+
+Conserved per-particle quantities of SPH-ALE (paper eqs 4-6): position x [m], volume w [m^3],
+mass m = w rho [kg] and momentum m u [kg m/s].  Primitive values (rho, u, p, c) are derived from
+them once per step; MUSCL gradients and half-step predicted values live here too, so every pass of
+the scheme reads one place.  The smoothing length h [m] is fixed per particle at set-up.
+"""
+
+
+import numpy as np
+import taichi as ti
+
+from .kernels import SUPPORT
+
+
+@ti.data_oriented
+class ParticleSet:
+    """Fields for ``n`` particles in ``dim`` dimensions (the backend's default float precision)."""
+
+    def __init__(self, dim: int, n: int):
+        if n < 1:
+            raise ValueError("a ParticleSet needs at least one particle")
+        self.dim, self.n = dim, n
+        vec = lambda: ti.Vector.field(dim, float, shape=n, layout=ti.Layout.SOA)  # noqa: E731
+        sca = lambda: ti.field(float, shape=n)  # noqa: E731
+        # conserved state
+        self.x, self.w, self.m, self.mom = vec(), sca(), sca(), vec()
+        self.h, self.support = sca(), sca()
+        # primitives, derived each step
+        self.rho, self.u, self.p, self.c = sca(), vec(), sca(), sca()
+        # MUSCL: gradients and half-step predicted values (equal to the primitives for Godunov)
+        self.grad_rho = vec()
+        self.grad_u = ti.Matrix.field(dim, dim, float, shape=n, layout=ti.Layout.SOA)
+        self.rho_t, self.u_t = sca(), vec()
+        # right-hand sides
+        self.dw, self.dm, self.dmom = sca(), sca(), vec()
+
+    def set_state(self, positions: np.ndarray, volumes: np.ndarray, density: np.ndarray,
+                  velocity: np.ndarray, h: np.ndarray) -> None:
+        """Initial state from numpy arrays (SI units): x (n, dim), w, rho, u (n, dim), h."""
+        n, dim = self.n, self.dim
+        x = np.asarray(positions, dtype=np.float64).reshape(n, dim)
+        u = np.asarray(velocity, dtype=np.float64).reshape(n, dim)
+        w = np.asarray(volumes, dtype=np.float64).reshape(n)
+        rho = np.asarray(density, dtype=np.float64).reshape(n)
+        m = w * rho
+        self.x.from_numpy(x)
+        self.w.from_numpy(w)
+        self.m.from_numpy(m)
+        self.mom.from_numpy(m[:, None] * u)
+        hh = np.broadcast_to(np.asarray(h, dtype=np.float64), (n,)).copy()
+        self.h.from_numpy(hh)
+        self.support.from_numpy(SUPPORT * hh)
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Conserved state as float64 numpy arrays (for checkpoints)."""
+        return {k: getattr(self, k).to_numpy().astype(np.float64) for k in ("x", "w", "m", "mom", "h")}
+
+    def load_state(self, st: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state` returned."""
+        for k in ("x", "w", "m", "mom", "h"):
+            getattr(self, k).from_numpy(np.asarray(st[k]))
+        self.support.from_numpy(SUPPORT * np.asarray(st["h"]))
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Output arrays: positions, density, pressure, velocity, volume, mass, h (float64)."""
+        get = lambda f: f.to_numpy().astype(np.float64)  # noqa: E731
+        return {"x": get(self.x), "density": get(self.rho), "pressure": get(self.p), "velocity": get(self.u),
+                "volume": get(self.w), "mass": get(self.m), "momentum": get(self.mom), "h": get(self.h),
+                "sound_speed": get(self.c)}

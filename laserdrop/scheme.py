@@ -1,0 +1,213 @@
+"""SPH-ALE right-hand side (Vila 1999; paper eqs 4-8) with a Lagrangian transport velocity.
+
+For particle i with neighbours j (kernel W(r, h_ij), h_ij = (h_i + h_j)/2, grad_i W_ij = |W'| n_ij,
+n_ij = (x_j - x_i)/|x_j - x_i|):
+
+    dx_i/dt       = u0_i
+    dw_i/dt       = w_i sum_j w_j (u0_j - u0_i) . grad_i W_ij
+    d(w Phi)_i/dt = -w_i sum_j w_j 2 G_E(Phi_ij^L, Phi_ij^R) . grad_i W_ij,   Phi = (rho, rho u)
+
+G_E . n is the flux through an interface moving with u0(x_ij) . n = (u0_i + u0_j)/2 . n of the 1D
+Riemann problem along n: mass rho_E (u_E - u0).n, momentum rho_E u_E (u_E - u0).n + p_E n, with the
+tangential velocity taken upwind of the mass flux.  Each pair flux is computed with the lower particle
+index as the left state, so F_ji = -F_ij holds bitwise and mass and momentum are conserved to the
+round-off of the sums.  Sums are gathered per particle (no float atomics): results do not depend on
+thread scheduling.
+
+Orders: ``godunov`` (piecewise-constant states) and ``muscl`` (MUSCL-Hancock, Toro ch. 14 adapted
+to particles): kernel-gradient-corrected gradients of density and velocity, half-step predictor
+(d rho/dt = -rho div u, du/dt = -grad p / rho), limited linear extrapolation to the pair midpoint
+(the limiter compares the extrapolated increment with half the particle difference), Riemann solve.
+With MUSCL the transport velocity u0 is the half-step predicted velocity.
+"""
+
+
+import numpy as np
+import taichi as ti
+
+from .limiters import LIMITERS
+from .riemann import RIEMANN, sample
+
+NCHUNK = 512  # chunks of the reductions (each a short serial loop: lavapipe stops loops > 65,535)
+
+
+@ti.data_oriented
+class SPHALE:
+    """The scheme: wires particles, EoS, kernel, Riemann solver, limiter and neighbour list."""
+
+    def __init__(self, particles, eos, kernel, neighbors, riemann: str = "acoustic",
+                 limiter: str = "van_albada", order: str = "muscl"):
+        if riemann not in RIEMANN:
+            raise KeyError(f"unknown Riemann solver {riemann!r}; choose one of {', '.join(RIEMANN)}")
+        if limiter not in LIMITERS:
+            raise KeyError(f"unknown limiter {limiter!r}; choose one of {', '.join(LIMITERS)}")
+        if order not in ("godunov", "muscl"):
+            raise KeyError(f"unknown order {order!r}; choose godunov or muscl")
+        self.ps, self.eos, self.kernel, self.nl = particles, eos, kernel, neighbors
+        self.riemann = RIEMANN[riemann]
+        self.limiter = LIMITERS[limiter]
+        self.muscl = order == "muscl"
+        self.dim = particles.dim
+        self.chunk = (particles.n + NCHUNK - 1) // NCHUNK
+        self.chunk_dt = ti.field(float, shape=NCHUNK)
+        self.chunk_bad = ti.field(ti.i32, shape=NCHUNK)
+
+    # ---- per-particle passes -------------------------------------------------------------------
+    @ti.func
+    def _primitive(self, i):
+        ps = self.ps
+        rho = ps.m[i] / ps.w[i]
+        ps.rho[i] = rho
+        ps.u[i] = ps.mom[i] / ps.m[i]
+        ps.p[i] = self.eos.pressure(rho)
+        ps.c[i] = self.eos.sound_speed(rho)
+        ps.rho_t[i] = rho
+        ps.u_t[i] = ps.u[i]
+
+    @ti.kernel
+    def primitives(self):
+        """rho = m / w, u = mom / m, p(rho), c(rho); predicted values = current ones."""
+        for i in range(self.ps.n):
+            self._primitive(i)
+
+    @ti.kernel
+    def gradients(self, dt: float):
+        """Corrected gradients of rho and u, and the MUSCL-Hancock half-step predictor."""
+        ps, nl = self.ps, self.nl
+        for i in range(ps.n):
+            a = ti.Matrix.zero(float, self.dim, self.dim)
+            g_rho = ti.Vector.zero(float, self.dim)
+            g_u = ti.Matrix.zero(float, self.dim, self.dim)
+            xi = ps.x[i]
+            for k in range(nl.count[i]):
+                j = nl.nbr[i, k]
+                d = ps.x[j] - xi
+                r = d.norm()
+                gw = -self.kernel.dw(r, 0.5 * (ps.h[i] + ps.h[j])) * ps.w[j] / r  # grad_i W = gw * d
+                a += gw * d.outer_product(d)
+                g_rho += gw * (ps.rho[j] - ps.rho[i]) * d
+                g_u += gw * (ps.u[j] - ps.u[i]).outer_product(d)
+            # a is symmetric: a_kl = sum w_j (d_k d_l) |W'|/r; raw = a . grad  ->  grad = a^-1 raw
+            det = a.determinant()
+            if ti.abs(det) > 1e-3:  # a ~ identity for a full kernel; fall back to raw sums near voids
+                inv = a.inverse()
+                g_rho = inv @ g_rho
+                g_u = g_u @ inv
+            ps.grad_rho[i] = g_rho
+            ps.grad_u[i] = g_u
+            rho = ps.rho[i]
+            c2 = ps.c[i] * ps.c[i]
+            if self.eos.pressure_tait(rho) <= self.eos.p_floor:
+                c2 = 0.0  # below the cut-off the pressure is flat: no pressure gradient
+            ps.rho_t[i] = ti.max(rho - 0.5 * dt * rho * g_u.trace(), 0.5 * rho)
+            ps.u_t[i] = ps.u[i] - 0.5 * dt * c2 / rho * g_rho
+
+    @ti.func
+    def _reconstruct(self, a, b, half):
+        """Left state of particle ``a`` at the midpoint towards ``b`` (half = (x_b - x_a)/2)."""
+        ps = self.ps
+        rho = ps.rho_t[a]
+        u = ps.u_t[a]
+        if ti.static(self.muscl):
+            rho += self.limiter(ps.grad_rho[a].dot(half), 0.5 * (ps.rho_t[b] - ps.rho_t[a]))
+            du = ps.grad_u[a] @ half
+            for c in ti.static(range(self.dim)):
+                u[c] += self.limiter(du[c], 0.5 * (ps.u_t[b][c] - ps.u_t[a][c]))
+        return rho, u
+
+    @ti.kernel
+    def fluxes(self):
+        """dw/dt, dm/dt, d(mom)/dt of every particle (gathered over its neighbour list)."""
+        ps, nl, eos = self.ps, self.nl, self.eos
+        for i in range(ps.n):
+            acc_w = 0.0
+            acc_m = 0.0
+            acc_mom = ti.Vector.zero(float, self.dim)
+            for k in range(nl.count[i]):
+                j = nl.nbr[i, k]
+                a, b, sgn = i, j, 1.0
+                if j < i:
+                    a, b, sgn = j, i, -1.0
+                d = ps.x[b] - ps.x[a]
+                r = d.norm()
+                e = d / r
+                coef = -self.kernel.dw(r, 0.5 * (ps.h[a] + ps.h[b])) * ps.w[j]  # w_j |grad W|
+                rho_l, u_l = self._reconstruct(a, b, 0.5 * d)
+                rho_r, u_r = self._reconstruct(b, a, -0.5 * d)
+                pt_l = eos.pressure_tait(rho_l)
+                pt_r = eos.pressure_tait(rho_r)
+                p_l = ti.max(pt_l, eos.p_floor)
+                p_r = ti.max(pt_r, eos.p_floor)
+                c_l = ti.sqrt(eos.n * (pt_l + eos.B) / rho_l)
+                c_r = ti.sqrt(eos.n * (pt_r + eos.B) / rho_r)
+                un_l = u_l.dot(e)
+                un_r = u_r.dot(e)
+                s = 0.5 * (ps.u_t[a] + ps.u_t[b]).dot(e)
+                star = self.riemann(eos, rho_l, un_l, p_l, c_l, rho_r, un_r, p_r, c_r)
+                st = sample(star, s, rho_l, un_l, p_l, rho_r, un_r, p_r)
+                mf = st[0] * (st[1] - s)
+                ut = u_r - un_r * e
+                if mf >= 0.0:
+                    ut = u_l - un_l * e
+                flux_mom = mf * (st[1] * e + ut) + st[2] * e
+                acc_m += -2.0 * coef * sgn * mf
+                acc_mom += -2.0 * coef * sgn * flux_mom
+                acc_w += coef * sgn * (ps.u_t[j] - ps.u_t[i]).dot(e)
+            ps.dw[i] = ps.w[i] * acc_w
+            ps.dm[i] = ps.w[i] * acc_m
+            ps.dmom[i] = ps.w[i] * acc_mom
+
+    @ti.kernel
+    def update(self, dt: float):
+        """Forward-Euler update of x, w, m, mom with the transport velocity; new primitives."""
+        ps = self.ps
+        for i in range(ps.n):
+            ps.x[i] += dt * ps.u_t[i]
+            ps.w[i] += dt * ps.dw[i]
+            ps.m[i] += dt * ps.dm[i]
+            ps.mom[i] += dt * ps.dmom[i]
+            self._primitive(i)
+
+    @ti.kernel
+    def _chunk_dt(self):
+        """Per chunk: min h / (c + |u|) and the first invalid particle (NaN, rho <= 0, w <= 0)."""
+        ps = self.ps
+        for ch in range(NCHUNK):
+            best = 1e30
+            bad = -1
+            for i in range(ch * self.chunk, ti.min((ch + 1) * self.chunk, ps.n)):
+                v = ps.c[i] + ps.u[i].norm()
+                ok = ps.rho[i] > 0.0 and ps.w[i] > 0.0 and v == v and v < 1e30 and ps.p[i] == ps.p[i]
+                if not ok and bad < 0:
+                    bad = i
+                if ok:
+                    best = ti.min(best, ps.h[i] / v)
+            self.chunk_dt[ch] = best
+            self.chunk_bad[ch] = bad
+
+    def stable_dt(self) -> tuple[float, int]:
+        """(min over particles of h / (c + |u|) [s], index of an invalid particle or -1)."""
+        self._chunk_dt()
+        dts = self.chunk_dt.to_numpy()
+        bad = self.chunk_bad.to_numpy()
+        b = bad[bad >= 0]
+        return float(dts.min()), int(b[0]) if b.size else -1
+
+    def rhs(self, dt: float) -> None:
+        """All passes of one step before the update: neighbours, gradients, fluxes."""
+        self.nl.build(self.ps.x, self.ps.support, self.ps.n)
+        if self.muscl:
+            self.gradients(dt)
+        self.fluxes()
+
+    def step(self, dt: float) -> None:
+        self.rhs(dt)
+        self.update(dt)
+
+
+def totals(fields: dict[str, np.ndarray]) -> dict[str, float | list[float]]:
+    """Total mass [kg], momentum [kg m/s] and momentum scale sum |m u| from output fields."""
+    m = fields["mass"]
+    mom = fields["momentum"]
+    return {"mass": float(m.sum()), "momentum": [float(v) for v in mom.sum(axis=0)],
+            "momentum_scale": float(np.linalg.norm(mom, axis=1).sum())}

@@ -99,6 +99,11 @@ SCHEMA: dict[str, Any] = {
         "kernel": Key("wendland_c2", str, "SPH kernel, by name (support 2h)", choices=_kernel_names),
         "h_factor": Key(1.3, F, "smoothing length h = h_factor * initial spacing (volume^(1/dim))",
                         gt=0.5, le=4.0),
+        "smoothing": Key("volume", str, "volume: h follows the particle volume (keeps h/dx fixed, consistent); "
+                         "fixed: h stays at its set-up value", choices=("volume", "fixed")),
+        "h_min_ratio": Key(0.5, F, "lower bound of h / h0 with smoothing = volume", gt=0, le=1),
+        "h_max_ratio": Key(1.5, F, "upper bound of h / h0 with smoothing = volume (stretched, cavitating "
+                           "liquid loses neighbours beyond it and breaks up)", ge=1, le=4),
         "max_neighbors": Key(0, int, "neighbour-list width per particle; 0: chosen from dim and h_factor",
                              ge=0, le=4096),
     },

@@ -143,10 +143,11 @@ def _lattice_dx_for_count(radius: float, n_target: int, dim: int = 3) -> float:
     unit = math.pi if dim == 2 else 4.0 / 3.0 * math.pi
     dx0 = radius * (unit / n_target) ** (1.0 / dim)
     best, best_err = dx0, math.inf
-    for f in np.linspace(0.97, 1.03, 241):
+    factors = np.linspace(0.97, 1.03, 241)
+    for f in factors[np.argsort(np.abs(factors - 1.0), kind="stable")]:  # ties: nearest the estimate
         dx = dx0 * float(f)
         err = abs(count_lattice(radius, dx, dim) - n_target)
-        if err < best_err or (err == best_err and abs(f - 1.0) < abs(best / dx0 - 1.0)):
+        if err < best_err:
             best, best_err = dx, err
     return best
 
@@ -214,9 +215,7 @@ def _bfs_layers(neighbors: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     return layer
 
 
-def pseudo_grid_sphere(
-    radius: float, n_shells: int, arc_ratio: float | None = None, seed: int = 0
-) -> Particles:
+def pseudo_grid_sphere(radius: float, n_shells: int, arc_ratio: float | None = None, seed: int = 0) -> Particles:
     """Particles at the centroids of a tetrahedral pseudo-grid of the ball r <= radius (paper sec. 3).
 
     Nodes: the centre and ``n_shells`` concentric spherical shells r_k = k R / n_shells.  On shell k

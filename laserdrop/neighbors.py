@@ -21,20 +21,23 @@ Algorithm of :meth:`NeighborList.build` (two kernels, two small read-backs):
    scan of the block sums; add the block offsets); scatter the particle indices to their cell slots
    (integer ``atomic_add`` on a cursor: arbitrary order inside a cell); put each cell in ascending
    index order (each particle's rank = number of smaller indices in its cell, in parallel over
-   particles -- same result as an insertion sort per cell, but a crowded cell is shared by many
-   threads); then, per particle, a runtime loop over the ``3**(dim-1)`` rows of neighbouring cells
-   (the three cells of a row along x are contiguous in the sorted array) appending every ``j`` in
-   range.  The order of each list is therefore fixed (cells in a fixed order, ascending indices in
-   a cell) and identical on cpu and vulkan.  Overflow beyond ``max_neighbors`` is clipped, recorded
-   with integer atomics in the rare branch only, and raised as :class:`PhysicsError` after one small
-   read-back.
+   particles: the result of an insertion sort per cell, but a crowded cell is shared by many
+   threads) and copy positions and radii into cell order; then, per particle, a runtime loop over
+   the ``3**(dim-1)`` rows of neighbouring cells (the three cells of a row along x are contiguous
+   in cell order).  Each row is scanned in chunks of 32 slots: a branch-free loop of fixed length
+   (LLVM vectorises it) sets one bit per slot in range, then the set bits are appended in
+   ascending order.  An append inside the scan loop would stop vectorisation: 3x slower on cpu.
+   The order of each list is therefore fixed -- by cell (rows in a fixed order), then ascending
+   index inside a cell -- and identical on cpu and vulkan.  Overflow beyond ``max_neighbors`` is
+   clipped, recorded with integer atomics in the rare branch only, and raised as
+   :class:`PhysicsError` after one small read-back.
 
-Every serial loop stays far below 65,535 iterations.  Mesa lavapipe stops loops silently: its
-limiter counts all loop iterations of one shader invocation together (nested and consecutive loops
-included), not per loop.  The in-cell loops count their own iterations, so a cell so crowded that
-the limiter would cut a loop short raises :class:`BackendError` instead of returning a wrong list.
+Every serial loop of fixed purpose stays far below 65,535 iterations.  Mesa lavapipe stops loops
+silently: its limiter is shared by all loops (nested and consecutive) of one shader invocation and
+by the invocations it runs in lockstep as SIMD lanes.  Where the trip counts depend on the data
+(a crowded cell) a probe loop at the end of the thread tells whether the limiter ran out; then
+:meth:`NeighborList.build` raises :class:`BackendError` instead of returning a wrong list.
 """
-
 
 import math
 
@@ -45,6 +48,7 @@ from .errors import BackendError, PhysicsError
 
 _CHUNKS = 1024  # target number of chunks of the bounds reduction
 _BLOCK = 1024  # target number of cells per block of the prefix scan
+_LANES = 32  # slots tested together in the list loop (one bit each in an i32)
 _SERIAL_MAX = 32768  # longest serial loop we allow ourselves (lavapipe cuts at 65,535 in total)
 _I32_MAX = 2**31 - 1
 
@@ -62,6 +66,7 @@ class NeighborList:
     Fields: ``count[i]`` number of neighbours of i (i itself excluded), ``nbr[i, k]`` for
     ``k < count[i]`` their indices; ``sorted_index`` the particle indices in cell order, ``cell_of``
     the cell of each particle, ``cell_start`` the offsets of the cells in ``sorted_index``.
+    After a build, ``cell_size``, ``origin`` and ``dims`` describe the grid that was used.
     """
 
     def __init__(self, dim: int, capacity: int, max_neighbors: int, max_cells: int | None = None):
@@ -93,6 +98,10 @@ class NeighborList:
         self.sorted_index = ti.field(ti.i32, capacity)
         self.cell_start = ti.field(ti.i32, max_cells + 1)
         self._unsorted = ti.field(ti.i32, capacity)
+        self._slot = ti.field(ti.i32, capacity)  # position of particle i in sorted_index
+        # cell-ordered copies of positions and radii, padded for the fixed-width chunks
+        self._xs = ti.Vector.field(dim, float, capacity + _LANES, layout=ti.Layout.SOA)
+        self._rs = ti.field(float, capacity + _LANES)
         self._fill = ti.field(ti.i32, max_cells)  # counts per cell, then scatter cursors
         self._block_sum = ti.field(ti.i32, nblocks)
         self._block_max = ti.field(ti.i32, nblocks)
@@ -116,22 +125,22 @@ class NeighborList:
         d = self.dim
         lo, hi, rmax, bad = b[:d], b[d:2 * d], float(b[2 * d]), int(b[2 * d + 1])
         if bad:
-            raise PhysicsError(f"neighbour search: {bad} particle coordinates are NaN or infinite")
+            raise PhysicsError(f"neighbour search: {bad} positions or support radii are NaN or infinite")
         if not (math.isfinite(rmax) and rmax >= 0.0):
-            raise PhysicsError(f"neighbour search: support radius {rmax} is not a finite positive number")
-        s, dims = self._grid(hi - lo, rmax, x.dtype == ti.f64)
+            raise PhysicsError(f"neighbour search: support radius {rmax} is not a finite non-negative number")
+        s, dims = self._grid(hi - lo, rmax, x.dtype == ti.f64 and self._xs.dtype == ti.f64)
         self.cell_size, self.origin, self.dims = s, lo, dims
         o = list(lo) + [0.0] * (3 - d)
         nd = list(dims) + [1] * (3 - d)
         ncells = int(np.prod(dims))
         nblocks = -(-ncells // self._block)
-        self._build(x, support, n, o[0], o[1], o[2], 1.0 / s, nd[0], nd[1], nd[2], ncells, nblocks)
+        self._build(x, support, n, o[0], o[1], o[2], 1.0 / s, nd[0], nd[1], nd[2], ncells, nblocks, 2)
         st = self._status.to_numpy()
         if st[_ST_CUT]:
             raise BackendError(
                 f"neighbour search: {int(st[_ST_CUT])} loops were cut short by the shader loop limit "
                 f"(a cell holds {int(st[_ST_MAX_OCC])} particles); the particles are too crowded "
-                f"for this backend, use arch='cpu' or raise max_cells")
+                f"for this backend: use arch='cpu', or raise max_cells if the cell budget made the cells large")
         if st[_ST_MAX_COUNT] > self.max_neighbors:
             raise PhysicsError(
                 f"particle {int(st[_ST_WORST])} has {int(st[_ST_MAX_COUNT])} neighbours, more than "
@@ -216,6 +225,19 @@ class NeighborList:
             self._bounds_out[2 * d + 1] = bad
 
     @ti.func
+    def _loop_cut(self, probe):
+        """True if the shader loop limiter (lavapipe) has run out for this thread.
+
+        Its budget is shared by all loops of the invocation and of the SIMD lanes run with it; once
+        spent, every loop stops after one iteration.  ``probe`` is 2, a runtime value, so that no
+        compiler can fold this loop away.
+        """
+        k = 0
+        for _ in range(probe):
+            k += 1
+        return k != probe
+
+    @ti.func
     def _cell_coords(self, p, org, inv_s, nd):
         c = ti.Vector.zero(ti.i32, self.dim)
         for k in ti.static(range(self.dim)):
@@ -225,10 +247,12 @@ class NeighborList:
     @ti.kernel
     def _build(self, x: ti.template(), support: ti.template(), n: ti.i32,
                ox: float, oy: float, oz: float, inv_s: float, nx: ti.i32, ny: ti.i32, nz: ti.i32,
-               ncells: ti.i32, nblocks: ti.i32):
+               ncells: ti.i32, nblocks: ti.i32, probe: ti.i32):
         d = ti.static(self.dim)
         blk = ti.static(self._block)
         maxnb = ti.static(self.max_neighbors)
+        w = ti.static(_LANES)
+        nrows = ti.static(3 ** (d - 1))
         org = ti.Vector([ox, oy, oz][:d])
         nd = ti.Vector([nx, ny, nz][:d])
         # 0. reset status and cell counts
@@ -280,32 +304,34 @@ class NeighborList:
         for i in range(n):
             slot = ti.atomic_add(self._fill[self.cell_of[i]], 1)
             self._unsorted[slot] = i
-        # 4. ascending order inside each cell: rank = number of smaller indices in the cell
+        # 4. ascending order inside each cell (rank = number of smaller indices in the cell);
+        #    cell-ordered copies of positions and radii for the list loop
         for i in range(n):
             c = self.cell_of[i]
             a = self.cell_start[c]
             e = self.cell_start[c + 1]
             rank = 0
-            seen = 0
             for k in range(a, e):
-                seen += 1
-                if self._unsorted[k] < i:
-                    rank += 1
-            if seen != e - a:
+                rank += ti.cast(self._unsorted[k] < i, ti.i32)
+            t = a + rank
+            self.sorted_index[t] = i
+            self._slot[i] = t
+            self._xs[t] = x[i]
+            self._rs[t] = support[i]
+            if self._loop_cut(probe):
                 ti.atomic_add(self._status[_ST_CUT], 1)
-            self.sorted_index[a + rank] = i
-        # 5. neighbour list: rows of 3 cells along x, rows in a fixed order
+        # 5. neighbour list: rows of 3 cells along x (contiguous in cell order), in a fixed order;
+        #    each row in chunks of ``w`` slots: a branch-free (vectorisable) test sets one bit per
+        #    slot in range, then the set bits are appended in ascending slot order
         for i in range(n):
-            p = x[i]
-            ri = support[i]
-            cc = self._cell_coords(p, org, inv_s, nd)
+            si = self._slot[i]
+            p = self._xs[si]
+            ri = self._rs[si]
+            cc = self._cell_coords(x[i], org, inv_s, nd)
             xlo = ti.max(cc[0] - 1, 0)
             xhi = ti.min(cc[0] + 1, nd[0] - 1)
             cnt = 0
-            cut = 0
-            rows = 0
-            for q in range(3 ** (d - 1)):
-                rows += 1
+            for q in range(nrows):
                 inside = True
                 lin = 0
                 stride = 1
@@ -318,25 +344,26 @@ class NeighborList:
                 if inside:
                     a = self.cell_start[lin + xlo]
                     e = self.cell_start[lin + xhi + 1]
-                    seen = 0
-                    for t in range(a, e):
-                        seen += 1
-                        j = self.sorted_index[t]
-                        dx = p - x[j]
-                        rc = 0.5 * (ri + support[j])
-                        if dx.dot(dx) < rc * rc and j != i:
+                    for chunk in range((e - a + w - 1) // w):
+                        t0 = a + chunk * w
+                        bits = 0
+                        for u in range(w):  # reads up to w - 1 slots past e: _xs is padded
+                            dx = p - self._xs[t0 + u]
+                            rc = 0.5 * (ri + self._rs[t0 + u])
+                            bits |= ti.cast(dx.dot(dx) < rc * rc and t0 + u < e, ti.i32) << u
+                        if t0 <= si < t0 + w:
+                            bits &= ~(1 << (si - t0))
+                        while bits != 0:
+                            low = bits & (-bits)
+                            bits ^= low
                             if cnt < maxnb:
-                                self.nbr[i, cnt] = j
+                                self.nbr[i, cnt] = self.sorted_index[t0 + _bit_index(low)]
                             cnt += 1
-                    if seen != e - a:
-                        cut = 1
-            if rows != 3 ** (d - 1):
-                cut = 1
-            if cut:
-                ti.atomic_add(self._status[_ST_CUT], 1)
             self.count[i] = cnt
             if cnt > maxnb:
                 ti.atomic_max(self._status[_ST_MAX_COUNT], cnt)
+            if self._loop_cut(probe):
+                ti.atomic_add(self._status[_ST_CUT], 1)
         # 6. clip the counts; the lowest index among the worst particles
         for i in range(n):
             cnt = self.count[i]
@@ -344,3 +371,9 @@ class NeighborList:
                 self.count[i] = maxnb
                 if cnt == self._status[_ST_MAX_COUNT]:
                     ti.atomic_min(self._status[_ST_WORST], i)
+
+
+@ti.func
+def _bit_index(low):
+    """Position of the single set bit of the i32 ``low`` (exact: float exponent of a power of 2)."""
+    return ((ti.bit_cast(ti.cast(low, ti.f32), ti.i32) >> 23) & 0xFF) - 127

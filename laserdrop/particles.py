@@ -3,7 +3,8 @@
 Conserved per-particle quantities of SPH-ALE (paper eqs 4-6): position x [m], volume w [m^3],
 mass m = w rho [kg] and momentum m u [kg m/s].  Primitive values (rho, u, p, c) are derived from
 them once per step; MUSCL gradients and half-step predicted values live here too, so every pass of
-the scheme reads one place.  The smoothing length h [m] is fixed per particle at set-up.
+the scheme reads one place.  The smoothing length h [m] follows the particle volume,
+h = h_factor w^(1/dim), within [h_min_ratio, h_max_ratio] times its set-up value h0 (see scheme.py).
 """
 
 
@@ -25,7 +26,7 @@ class ParticleSet:
         sca = lambda: ti.field(float, shape=n)  # noqa: E731
         # conserved state
         self.x, self.w, self.m, self.mom = vec(), sca(), sca(), vec()
-        self.h, self.support = sca(), sca()
+        self.h, self.h0, self.support = sca(), sca(), sca()  # smoothing length now / at set-up, 2h
         # primitives, derived each step
         self.rho, self.u, self.p, self.c = sca(), vec(), sca(), sca()
         # MUSCL: gradients and half-step predicted values (equal to the primitives for Godunov)
@@ -50,15 +51,16 @@ class ParticleSet:
         self.mom.from_numpy(m[:, None] * u)
         hh = np.broadcast_to(np.asarray(h, dtype=np.float64), (n,)).copy()
         self.h.from_numpy(hh)
+        self.h0.from_numpy(hh)
         self.support.from_numpy(SUPPORT * hh)
 
     def state(self) -> dict[str, np.ndarray]:
         """Conserved state as float64 numpy arrays (for checkpoints)."""
-        return {k: getattr(self, k).to_numpy().astype(np.float64) for k in ("x", "w", "m", "mom", "h")}
+        return {k: getattr(self, k).to_numpy().astype(np.float64) for k in ("x", "w", "m", "mom", "h", "h0")}
 
     def load_state(self, st: dict[str, np.ndarray]) -> None:
         """Restore what :meth:`state` returned."""
-        for k in ("x", "w", "m", "mom", "h"):
+        for k in ("x", "w", "m", "mom", "h", "h0"):
             getattr(self, k).from_numpy(np.asarray(st[k]))
         self.support.from_numpy(SUPPORT * np.asarray(st["h"]))
 

@@ -72,8 +72,13 @@ def _field_style(field: str) -> tuple[str, str, float, str, float]:
 
 
 def _time_label(time: float) -> str:
-    """Simulated time [s] as a label in ns."""
-    return f"t = {time * 1e9:.2f} ns"
+    """Simulated time [s] as a label: ns below 10 us (the droplet runs), else us or ms."""
+    a = abs(time)
+    if a < 1e-5:
+        return f"t = {time * 1e9:.2f} ns"
+    if a < 1e-2:
+        return f"t = {time * 1e6:.3f} $\\mu$s"
+    return f"t = {time * 1e3:.3f} ms"
 
 
 # --------------------------------------------------------------------------------------------------
@@ -142,6 +147,28 @@ def _fit_box(
     return [left / fig_px[0], bottom / fig_px[1], w / fig_px[0], h / fig_px[1]], scale
 
 
+def _box_px(rect: Sequence[float], size_px: tuple[int, int]) -> tuple[int, int, int, int]:
+    """Figure-fraction rect (left, bottom, w, h) -> image pixel box (left, top, right, bottom)."""
+    W, H = size_px
+    return (
+        int(round(rect[0] * W)),
+        int(round(H - (rect[1] + rect[3]) * H)),
+        int(round((rect[0] + rect[2]) * W)),
+        int(round(H - rect[1] * H)),
+    )
+
+
+class _Framed:
+    """Common part of the renderers that draw into one fixed plot box."""
+
+    _plot_box: tuple[int, int, int, int] | None = None
+
+    @property
+    def plot_box(self) -> tuple[int, int, int, int] | None:
+        """Pixel box (left, top, right, bottom) of the particle area in the image (after frame 1)."""
+        return self._plot_box
+
+
 def _extent_with_margin(a: np.ndarray, b: np.ndarray, margin: float) -> tuple[float, float, float, float]:
     """Bounding box of (a, b) with ``margin`` x the larger span added on every side."""
     if a.size == 0:
@@ -171,11 +198,8 @@ def _marker_area_pt2(
 
 def _colorbar(fig: Figure, rect: list[float], mappable: ScalarMappable, label: str, left: bool = False):
     cax = fig.add_axes(rect)
-    cb = fig.colorbar(mappable, cax=cax)
+    cb = fig.colorbar(mappable, cax=cax, ticklocation="left" if left else "right")
     cb.set_label(label)
-    if left:
-        cax.yaxis.set_ticks_position("left")
-        cax.yaxis.set_label_position("left")
     return cb
 
 
@@ -184,7 +208,7 @@ def _colorbar(fig: Figure, rect: list[float], mappable: ScalarMappable, label: s
 # --------------------------------------------------------------------------------------------------
 
 
-class SliceRenderer:
+class SliceRenderer(_Framed):
     """Thin slab ``slab[0] <= x <= slab[1]`` [m] in the (y, z) plane: pressure left, speed right.
 
     Parameters: ``slab`` x range [m]; ``p_range`` pressure colour range [Pa]; ``v_range`` speed
@@ -240,6 +264,7 @@ class SliceRenderer:
             (left_px, bottom_px, W - left_px - right_px, H - bottom_px - top_px),
             (W, H),
         )
+        self._plot_box = _box_px(rect, self.size_px)
         ax = fig.add_axes(rect)
         ax.set_xlim(ymin * 1e6, ymax * 1e6)
         ax.set_ylim(zmin * 1e6, zmax * 1e6)
@@ -360,28 +385,19 @@ def _blank_mask(blank: BlankSpec, rel: np.ndarray) -> np.ndarray:
     raise ValueError(f"unknown blank {blank!r}: use 'quarter', 'half', 'octant', 'none' or a callable")
 
 
-class _Stencil:
-    """Pixel offsets of a shaded sphere splat of radius ``r`` [px]."""
-
-    _LIGHT = np.array([-0.45, 0.55, 0.70]) / np.linalg.norm([-0.45, 0.55, 0.70])
-
-    def __init__(self, r: float):
-        R = int(np.ceil(r))
-        dy, dx = np.mgrid[-R : R + 1, -R : R + 1]
-        d2 = (dx * dx + dy * dy) / (r * r)
-        keep = d2 <= 1.0
-        if not keep.any():
-            keep = d2 == d2.min()
-        self.dx = dx[keep].astype(np.int64)
-        self.dy = dy[keep].astype(np.int64)
-        h = np.sqrt(np.clip(1.0 - d2[keep], 0.0, 1.0))  # sphere height / r (toward the viewer)
-        self.h = h
-        nx, ny = self.dx / r, -self.dy / r  # screen y points down
-        lam = np.clip(nx * self._LIGHT[0] + ny * self._LIGHT[1] + h * self._LIGHT[2], 0.0, 1.0)
-        self.shade = (0.45 + 0.55 * lam).astype(np.float32)
+_LIGHT = np.array([-0.45, 0.55, 0.70]) / np.linalg.norm([-0.45, 0.55, 0.70])  # screen (right, up, out)
 
 
-class View3DRenderer:
+def _disc_offsets(r: float, row: int) -> np.ndarray:
+    """Flat-index offsets of the pixels of a disc of radius ``r`` [px] in an image ``row`` px wide."""
+    R = int(np.ceil(r))
+    dy, dx = np.mgrid[-R : R + 1, -R : R + 1]
+    keep = dx * dx + dy * dy <= r * r
+    keep[R, R] = True
+    return (dy[keep] * row + dx[keep]).astype(np.intp)
+
+
+class View3DRenderer(_Framed):
     """Orthographic 3D view of the particles with a region blanked, coloured by one scalar.
 
     Parameters: ``field`` name of the scalar (units/colormap from :data:`FIELD_STYLES`; default
@@ -429,7 +445,7 @@ class View3DRenderer:
         self._toward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
         self._right = np.array([-np.sin(az), np.cos(az), 0.0])
         self._up = np.cross(self._toward, self._right)
-        self._stencils: dict[float, _Stencil] = {}
+        self._offsets: dict[tuple[float, int], np.ndarray] = {}
         self._fig: Figure | None = None
 
     @property
@@ -461,8 +477,8 @@ class View3DRenderer:
         )
         x0, y0 = int(round(rect[0] * W)), int(round(rect[1] * H))
         self._img_w, self._img_h = max(int(rect[2] * W), 1), max(int(rect[3] * H), 1)
-        self._bg = np.full((self._img_h, self._img_w, 3), 255, dtype=np.uint8)
-        self._fimg = fig.figimage(self._bg, xo=x0, yo=y0, origin="upper")
+        self._img_x0, self._img_y0 = x0, H - (y0 + self._img_h)  # top-left corner in buffer rows/cols
+        self._plot_box = (x0, self._img_y0, x0 + self._img_w, self._img_y0 + self._img_h)
         self._mappable = ScalarMappable(norm=Normalize(0.0, 1.0), cmap=self._cmap)
         cb_w = 18 * s
         _colorbar(
@@ -481,7 +497,7 @@ class View3DRenderer:
             color="0.4",
         )
         # axis triad (fixed camera: drawn once)
-        tri = fig.add_axes([0.01, 0.01, 0.11 * H / W, 0.11])
+        tri = fig.add_axes([(x0 + self._img_w + 10 * s) / W, 0.01, 0.11 * H / W, 0.11])
         tri.set_xlim(-1.3, 1.3)
         tri.set_ylim(-1.3, 1.3)
         tri.set_axis_off()
@@ -493,21 +509,30 @@ class View3DRenderer:
             tri.text(1.18 * a, 1.18 * b, name, color=color, ha="center", va="center", fontsize=9)
         self._fig = fig
 
-    def _stencil(self, r: float) -> _Stencil:
-        st = self._stencils.get(r)
-        if st is None:
-            st = self._stencils[r] = _Stencil(r)
-        return st
+    def _disc(self, r: float, row: int) -> np.ndarray:
+        key = (r, row)
+        off = self._offsets.get(key)
+        if off is None:
+            off = self._offsets[key] = _disc_offsets(r, row)
+        return off
 
-    def rasterize(
-        self, positions: np.ndarray, values: np.ndarray, volume: np.ndarray | float | None
-    ) -> np.ndarray:
-        """The particle image (H_img, W_img, 3) uint8: z-buffered shaded spheres on white."""
+    def rasterize(self, positions: np.ndarray, values: np.ndarray, volume: np.ndarray | float | None) -> np.ndarray:
+        """The particle image (H_img, W_img, 3) uint8: shaded sphere splats on white.
+
+        Visibility: every particle writes its depth rank (far -> near) into the pixels of its disc
+        with ``np.maximum.at``, so each pixel keeps the nearest particle (exact for equal,
+        non-overlapping spheres); the shading is then computed for the winning pixels only.
+        """
         pos = np.asarray(positions, dtype=np.float64)
         n = pos.shape[0]
         values = np.broadcast_to(np.asarray(values, dtype=np.float64), (n,))
         lo, hi = self._range.update(values)
+        self._mappable.set_clim(lo * self._factor, hi * self._factor)
+        W, H = self._img_w, self._img_h
+        img = np.full((H, W, 3), 255, dtype=np.uint8)
         keep = ~_blank_mask(self.blank, pos - self.center)
+        if not keep.any():
+            return img
         u, v, depth = self.project(pos[keep])
         umin, umax, vmin, vmax = self._extent  # type: ignore[misc]
         px = (u - umin) * self._px_per_m
@@ -517,38 +542,39 @@ class View3DRenderer:
         else:
             vol = np.broadcast_to(np.asarray(volume, dtype=np.float64), (n,))[keep]
             r_px = 0.5 * self.marker_scale * np.abs(vol) ** (1.0 / 3.0) * self._px_per_m
-        r_m = r_px / self._px_per_m
-        rq = np.clip(np.round(r_px * 2.0) / 2.0, 0.5, 60.0)  # quantised radii -> few stencils
-        t = (values[keep] - lo) / (hi - lo)
-        cidx = np.clip(np.nan_to_num(t, nan=0.0) * 255.0, 0.0, 255.0).astype(np.int64)
-        W, Hh = self._img_w, self._img_h
-        cx = np.rint(px).astype(np.int64)
-        cy = np.rint(py).astype(np.int64)
-        # cull particles whose splat cannot touch the image
-        vis = (cx + rq >= 0) & (cx - rq < W) & (cy + rq >= 0) & (cy - rq < Hh)
-        pix_l, z_l, col_l, sh_l = [], [], [], []
-        for r in np.unique(rq[vis]):
-            g = np.nonzero(vis & (rq == r))[0]
-            st = self._stencil(float(r))
-            X = cx[g, None] + st.dx[None, :]
-            Y = cy[g, None] + st.dy[None, :]
-            ok = (X >= 0) & (X < W) & (Y >= 0) & (Y < Hh)
-            Z = depth[g, None] - st.h[None, :] * r_m[g, None]
-            pix_l.append((Y * W + X)[ok])
-            z_l.append(Z[ok])
-            col_l.append(np.broadcast_to(cidx[g, None], X.shape)[ok])
-            sh_l.append(np.broadcast_to(st.shade[None, :], X.shape)[ok])
-        img = self._bg.copy()
-        if pix_l:
-            pix = np.concatenate(pix_l)
-            z = np.concatenate(z_l)
-            zbuf = np.full(W * Hh, np.inf)
-            np.minimum.at(zbuf, pix, z)
-            win = z <= zbuf[pix]
-            pix = pix[win]
-            rgb = self._lut[np.concatenate(col_l)[win]] * np.concatenate(sh_l)[win, None]
-            img.reshape(-1, 3)[pix] = np.clip(rgb, 0.0, 255.0).astype(np.uint8)
-        self._mappable.set_clim(lo * self._factor, hi * self._factor)
+        rq = np.clip(np.round(np.nan_to_num(r_px, nan=1.0) * 2.0) / 2.0, 0.5, 60.0)  # few disc sizes
+        good = np.isfinite(px) & np.isfinite(py) & np.isfinite(depth)
+        px, py = np.where(good, px, -1e9), np.where(good, py, -1e9)
+        cx = np.rint(np.clip(px, -1e6, 1e6)).astype(np.intp)
+        cy = np.rint(np.clip(py, -1e6, 1e6)).astype(np.intp)
+        vis = np.nonzero((cx + rq >= 0) & (cx - rq < W) & (cy + rq >= 0) & (cy - rq < H))[0]
+        if vis.size == 0:
+            return img
+        pad = int(2 * np.ceil(rq[vis].max()) + 1)  # no bounds checks: splats land in a padded buffer
+        Wp, Hp = W + 2 * pad, H + 2 * pad
+        order = vis[np.argsort(-depth[vis], kind="stable")]  # far -> near
+        rank = np.empty(px.shape[0], dtype=np.int32)
+        rank[order] = np.arange(order.size, dtype=np.int32)
+        rankbuf = np.full(Hp * Wp, -1, dtype=np.int32)
+        base = (cy + pad) * Wp + (cx + pad)
+        rv = rq[vis]
+        for r in np.unique(rv):
+            g = vis[rv == r]
+            off = self._disc(float(r), Wp)
+            pix = (base[g, None] + off[None, :]).ravel()
+            np.maximum.at(rankbuf, pix, np.repeat(rank[g], off.size))
+        rb = rankbuf.reshape(Hp, Wp)[pad : pad + H, pad : pad + W]
+        ys, xs = np.nonzero(rb >= 0)
+        pid = order[rb[ys, xs]]
+        r = rq[pid]
+        nx = (xs - cx[pid]) / r
+        ny = (cy[pid] - ys) / r  # screen rows point down
+        nz = np.sqrt(np.clip(1.0 - nx * nx - ny * ny, 0.0, 1.0))
+        lam = np.clip(nx * _LIGHT[0] + ny * _LIGHT[1] + nz * _LIGHT[2], 0.0, 1.0)
+        t = (values[keep][pid] - lo) / (hi - lo)
+        cidx = np.clip(np.nan_to_num(t, nan=0.0) * 255.0, 0.0, 255.0).astype(np.intp)
+        rgb = self._lut[cidx] * (0.45 + 0.55 * lam)[:, None].astype(np.float32)
+        img[ys, xs] = np.clip(rgb, 0.0, 255.0).astype(np.uint8)
         return img
 
     def render_array(
@@ -563,9 +589,12 @@ class View3DRenderer:
             self._extent = _extent_with_margin(u, v, self.margin)
         if self._fig is None:
             self._build()
-        self._fimg.set_data(self.rasterize(pos, values, volume))
+        img = self.rasterize(pos, values, volume)
         self._time_text.set_text(_time_label(time))
-        return _draw_rgb(self._canvas)
+        frame = _draw_rgb(self._canvas).copy()
+        r0, c0 = self._img_y0, self._img_x0
+        frame[r0 : r0 + img.shape[0], c0 : c0 + img.shape[1]] = img
+        return frame
 
     def render(
         self,
@@ -619,8 +648,7 @@ class ProfileRenderer:
         self.x_unit = x_unit
         ranges = dict(ranges or {})
         self._ranges = {
-            k: _LockedRange(ranges.get(k), atol=atol, placeholder_width=1.0 / f)
-            for k, _, f, atol in self._PANELS
+            k: _LockedRange(ranges.get(k), atol=atol, placeholder_width=1.0 / f) for k, _, f, atol in self._PANELS
         }
         self._x_range = None if x_range is None else (float(x_range[0]), float(x_range[1]))
         self.dpi = int(dpi)
@@ -648,7 +676,7 @@ class ProfileRenderer:
         self._dots, self._lines = [], []
         for ax, (_, label, _, _) in zip(axes, self._PANELS, strict=True):
             (d,) = ax.plot([], [], ".", ms=3, color="tab:blue", label="SPH-ALE")
-            (ln,) = ax.plot([], [], "-", lw=1.2, color="k", label="exact", visible=False)
+            (ln,) = ax.plot([], [], "-", lw=1.2, color="k", label="exact")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
             self._dots.append(d)
@@ -657,6 +685,8 @@ class ProfileRenderer:
         axes[-1].set_xlabel(f"x [{unit}]")
         axes[-1].set_xlim(self._x_range[0] * self._xf, self._x_range[1] * self._xf)
         self._legend = axes[0].legend(loc="upper right", fontsize=9)
+        for ln in self._lines:
+            ln.set_visible(False)
         self._time_text = fig.text(0.02, 0.985, "", ha="left", va="top", fontsize=13)
         self._fig = fig
 
@@ -711,7 +741,7 @@ class ProfileRenderer:
         return _save_png(path, self.render_array(x, rho, u, p, time, exact))
 
 
-class ParticlePlot2D:
+class ParticlePlot2D(_Framed):
     """2D runs: particles in the (x, y) plane coloured by ``field`` (pressure [GPa] by default).
 
     ``value_range`` colour range [SI]; ``extent`` (xmin, xmax, ymin, ymax) [m]; ``volume_dim``
@@ -767,6 +797,7 @@ class ParticlePlot2D:
             (left_px, bottom_px, W - left_px - right_px, H - bottom_px - top_px),
             (W, H),
         )
+        self._plot_box = _box_px(rect, self.size_px)
         ax = fig.add_axes(rect)
         ax.set_xlim(xmin * 1e6, xmax * 1e6)
         ax.set_ylim(ymin * 1e6, ymax * 1e6)
@@ -794,9 +825,7 @@ class ParticlePlot2D:
             self._build()
         lo, hi = self._range.update(values)
         self._sc.set_offsets(pos[:, :2] * 1e6)
-        self._sc.set_sizes(
-            _marker_area_pt2(volume, n, self.volume_dim, self._px_per_m, self.dpi, self.marker_scale)
-        )
+        self._sc.set_sizes(_marker_area_pt2(volume, n, self.volume_dim, self._px_per_m, self.dpi, self.marker_scale))
         self._sc.set_array(values * self._factor)
         self._sc.set_clim(lo * self._factor, hi * self._factor)
         self._time_text.set_text(_time_label(time))
@@ -839,13 +868,12 @@ def animate(
     mp4_path: PathLike | None = None,
     fps: float = 5,
 ) -> list[str]:
-    """Assemble image files into a GIF (imageio) and/or an MP4 (imageio-ffmpeg, libx264, yuv420p).
+    """Assemble image files into a GIF (Pillow) and/or an MP4 (imageio-ffmpeg, libx264, yuv420p).
 
     Frames of different sizes are padded (white) to the largest; the MP4 frame size is padded to
     even numbers.  Both files are written atomically.  Returns the paths written.  Note: the GIF
     writer (Pillow) merges consecutive identical frames.
     """
-    import imageio.v3 as iio
     import imageio_ffmpeg
 
     frames = [Path(f) for f in frames]
@@ -859,11 +887,15 @@ def animate(
     h = max(s[1] for s in sizes)
     written: list[str] = []
     if gif_path is not None:
-        stack = np.stack([_pad_to(_read_rgb(f), h, w) for f in frames])
+        # Pillow (the writer imageio uses for GIF), fed palette images: the fast-octree quantiser
+        # is ~15x faster than the median cut Pillow applies to RGB input.
+        def paletted(f: Path) -> Image.Image:
+            return Image.fromarray(_pad_to(_read_rgb(f), h, w)).quantize(256, method=Image.Quantize.FASTOCTREE)
+
+        first, rest = paletted(frames[0]), (paletted(f) for f in frames[1:])
         with atomic_path(gif_path) as tmp:
-            iio.imwrite(tmp, stack, extension=".gif", plugin="pillow", duration=1000.0 / fps, loop=0)
+            first.save(tmp, format="GIF", save_all=True, append_images=rest, duration=1000.0 / fps, loop=0)
         written.append(str(gif_path))
-        del stack
     if mp4_path is not None:
         we, he = w + (w % 2), h + (h % 2)
         with atomic_path(mp4_path) as tmp:
@@ -909,15 +941,9 @@ def _scalar(point_data: Mapping[str, np.ndarray], field: str, n: int) -> np.ndar
     """A scalar per particle: a point-data array (vectors -> magnitude) or 'speed' = |velocity|."""
     if field == "speed":
         vel = point_data.get("velocity")
-        return (
-            np.zeros(n)
-            if vel is None
-            else np.linalg.norm(np.asarray(vel, dtype=np.float64).reshape(n, -1), axis=1)
-        )
+        return np.zeros(n) if vel is None else np.linalg.norm(np.asarray(vel, dtype=np.float64).reshape(n, -1), axis=1)
     if field not in point_data:
-        raise OutputError(
-            f"field {field!r} not in the particle files (have: {', '.join(sorted(point_data))})"
-        )
+        raise OutputError(f"field {field!r} not in the particle files (have: {', '.join(sorted(point_data))})")
     a = np.asarray(point_data[field], dtype=np.float64)
     return a if a.ndim == 1 else np.linalg.norm(a, axis=1)
 
@@ -926,9 +952,7 @@ def _volume(point_data: Mapping[str, np.ndarray]) -> np.ndarray | None:
     if "volume" in point_data:
         return np.asarray(point_data["volume"], dtype=np.float64)
     if "mass" in point_data and "density" in point_data:
-        return np.asarray(point_data["mass"], dtype=np.float64) / np.asarray(
-            point_data["density"], dtype=np.float64
-        )
+        return np.asarray(point_data["mass"], dtype=np.float64) / np.asarray(point_data["density"], dtype=np.float64)
     return None
 
 
@@ -1009,3 +1033,21 @@ def render_run(
             gif = run_dir / f"{name}.gif" if name != "view3d" else None
             written += animate(frames, gif_path=gif, mp4_path=run_dir / f"{name}.mp4", fps=fps)
     return written
+
+
+def probe_plot(path: PathLike, y: np.ndarray, values: Mapping[str, np.ndarray], time: float, z: float) -> Path:
+    """Line probe (paper Fig 1): density, pressure and velocity magnitude against y [um]."""
+    fig, canvas = _figure((700, 800), 100)
+    specs = (("density", "density [kg/m$^3$]", 1.0), ("pressure", "pressure [GPa]", 1e-9),
+             ("speed", "velocity magnitude [m/s]", 1.0))
+    for k, (name, label, scale) in enumerate(specs):
+        ax = fig.add_subplot(3, 1, k + 1)
+        ax.plot(np.asarray(y) * 1e6, np.asarray(values[name]) * scale, "-", lw=1.2)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        if k == 0:
+            ax.set_title(f"line probe x = 0, z = {z * 1e6:.3g} um, {_time_label(time)}")
+    ax.set_xlabel("y [um]")
+    fig.tight_layout()
+    canvas.draw()
+    return _save_png(path, _draw_rgb(canvas))

@@ -63,7 +63,9 @@ class ShockTube(Scene):
 
     name = "shock_tube"
     sections = ("tube",)
-    defaults = {"dim": 1, "time": {"end": 50e-9}, "output": {"frames": 5}}
+    # h = 2 dx: at h/dx = 1.3 the 1D Wendland sums leave a resolution-independent 0.3% pressure bias
+    # in the rarefied plateau (validate shows it); at 2.0 the error converges.
+    defaults = {"dim": 1, "time": {"end": 50e-9}, "output": {"frames": 5}, "scheme": {"h_factor": 2.0}}
     doc = "1D tin shock tube against the exact barotropic Riemann solution"
 
     @classmethod
@@ -159,3 +161,6 @@ def register(cls: type[Scene]) -> type[Scene]:
     """Class decorator adding a scene to the registry."""
     SCENES[cls.name] = cls
     return cls
+
+
+from . import droplet as _droplet  # noqa: E402,F401  (registers the droplet scene)

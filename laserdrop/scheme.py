@@ -25,9 +25,12 @@ With MUSCL the transport velocity u0 is the half-step predicted velocity.
 import numpy as np
 import taichi as ti
 
+from .kernels import SUPPORT
 from .limiters import LIMITERS
 from .riemann import RIEMANN, sample
 
+SMOOTHING = {"volume": "h = h_factor w^(1/dim), clipped to [h_min_ratio, h_max_ratio] h0",
+             "fixed": "h = h0 (the set-up value) for the whole run"}
 NCHUNK = 512  # chunks of the reductions (each a short serial loop: lavapipe stops loops > 65,535)
 
 
@@ -36,7 +39,8 @@ class SPHALE:
     """The scheme: wires particles, EoS, kernel, Riemann solver, limiter and neighbour list."""
 
     def __init__(self, particles, eos, kernel, neighbors, riemann: str = "acoustic",
-                 limiter: str = "van_albada", order: str = "muscl"):
+                 limiter: str = "van_albada", order: str = "muscl", smoothing: str = "volume",
+                 h_factor: float = 1.3, h_ratio: tuple[float, float] = (0.5, 1.5)):
         if riemann not in RIEMANN:
             raise KeyError(f"unknown Riemann solver {riemann!r}; choose one of {', '.join(RIEMANN)}")
         if limiter not in LIMITERS:
@@ -46,7 +50,12 @@ class SPHALE:
         self.ps, self.eos, self.kernel, self.nl = particles, eos, kernel, neighbors
         self.riemann = RIEMANN[riemann]
         self.limiter = LIMITERS[limiter]
+        if smoothing not in SMOOTHING:
+            raise KeyError(f"unknown smoothing {smoothing!r}; choose one of {', '.join(SMOOTHING)}")
         self.muscl = order == "muscl"
+        self.adapt_h = smoothing == "volume"
+        self.h_factor = float(h_factor)
+        self.h_min, self.h_max = float(h_ratio[0]), float(h_ratio[1])
         self.dim = particles.dim
         self.chunk = (particles.n + NCHUNK - 1) // NCHUNK
         self.chunk_dt = ti.field(float, shape=NCHUNK)
@@ -166,6 +175,11 @@ class SPHALE:
             ps.w[i] += dt * ps.dw[i]
             ps.m[i] += dt * ps.dm[i]
             ps.mom[i] += dt * ps.dmom[i]
+            if ti.static(self.adapt_h):
+                h = self.h_factor * ti.pow(ps.w[i], 1.0 / self.dim)
+                h = ti.min(ti.max(h, self.h_min * ps.h0[i]), self.h_max * ps.h0[i])
+                ps.h[i] = h
+                ps.support[i] = SUPPORT * h
             self._primitive(i)
 
     @ti.kernel

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,7 +19,7 @@ from .errors import PhysicsError
 from .neighbors import NeighborList
 from .particles import ParticleSet
 from .scenes import SCENES
-from .scheme import SPHALE, totals
+from .scheme import SPHALE
 
 # expected neighbours within 2 h (h = h_factor dx), times a margin for compression
 _BALL = {1: lambda r: 2 * r, 2: lambda r: math.pi * r * r, 3: lambda r: 4 / 3 * math.pi * r**3}
@@ -63,7 +62,7 @@ class Simulation:
         self.nl = NeighborList(dim, n, width)
         self.kernel = kernels.make(sch["kernel"], dim)
         self.scheme = SPHALE(self.ps, self.eos, self.kernel, self.nl, sch["riemann"], sch["limiter"],
-                             sch["order"])
+                             sch["order"], sch["smoothing"], sch["h_factor"], (sch["h_min_ratio"], sch["h_max_ratio"]))
         self.scheme.primitives()
         self.t = 0.0
         self.steps = 0

@@ -1,0 +1,166 @@
+"""Post-processing: cavity detection, SPH line probe, conservation sums, error norms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from laserdrop import analysis as a
+from laserdrop import geometry as g
+
+R = 25e-6  # [m]
+
+
+@pytest.fixture(scope="module")
+def sphere() -> g.Particles:
+    return g.lattice_sphere(R, R / 20.0)
+
+
+def _remove_ball(p: g.Particles, centre, radius: float) -> np.ndarray:
+    return np.linalg.norm(p.positions - np.asarray(centre), axis=1) >= radius
+
+
+def test_intact_bodies_have_no_cavity(sphere):
+    rep = a.cavities(sphere.positions, sphere.volumes)
+    assert rep.count == 0 and rep.volume == 0.0 and rep.centroids.shape == (0, 3)
+    assert rep.voxel == pytest.approx(0.5 * sphere.spacing)
+    disc = g.lattice_disc(R, R / 30.0)
+    assert a.cavities(disc.positions, disc.volumes).count == 0
+    pg = g.pseudo_grid_sphere(R, 12)
+    assert a.cavities(pg.positions, pg.volumes).count == 0
+    # the factor has margin above sqrt(3)/2 (exact lattice coverage): a jittered lattice stays intact
+    rng = np.random.default_rng(1)
+    x = sphere.positions + rng.uniform(-0.2, 0.2, sphere.positions.shape) * sphere.spacing
+    assert a.cavities(x, sphere.volumes).count == 0
+    # a single missing particle is below the detection size
+    keep = np.ones(sphere.n, dtype=bool)
+    keep[np.argmin(np.linalg.norm(sphere.positions, axis=1))] = False
+    assert a.cavities(sphere.positions[keep], sphere.volumes[keep]).count == 0
+
+
+def test_one_hole(sphere):
+    c, rh = np.array([0.0, 0.0, -0.3 * R]), 0.3 * R
+    keep = _remove_ball(sphere, c, rh)
+    rep = a.cavities(sphere.positions[keep], sphere.volumes[keep])
+    hole = 4.0 / 3.0 * math.pi * rh**3
+    assert rep.count == 1
+    assert rep.volume == pytest.approx(hole, rel=0.25)
+    assert rep.volume == pytest.approx(hole, rel=0.08)  # measured ~1 % with the wall correction
+    assert rep.raw_volume < rep.volume
+    assert rep.volumes.shape == (1,) and rep.volumes[0] == pytest.approx(rep.volume)
+    assert np.linalg.norm(rep.centroids[0] - c) < 2.0 * sphere.spacing
+    raw = a.cavities(sphere.positions[keep], sphere.volumes[keep], wall_correction=False)
+    assert raw.volume == pytest.approx(rep.raw_volume)
+
+
+def test_two_holes(sphere):
+    c1, c2 = np.array([0.0, 0.0, 0.4 * R]), np.array([0.0, 0.0, -0.4 * R])
+    keep = _remove_ball(sphere, c1, 0.25 * R) & _remove_ball(sphere, c2, 0.2 * R)
+    rep = a.cavities(sphere.positions[keep], sphere.volumes[keep])
+    assert rep.count == 2
+    assert rep.volumes[0] > rep.volumes[1]  # largest first
+    np.testing.assert_allclose(rep.centroids[0], c1, atol=2.0 * sphere.spacing)
+    np.testing.assert_allclose(rep.centroids[1], c2, atol=2.0 * sphere.spacing)
+    exact = 4.0 / 3.0 * math.pi * ((0.25 * R) ** 3 + (0.2 * R) ** 3)
+    assert rep.volume == pytest.approx(exact, rel=0.25)
+
+
+def test_open_holes_are_not_cavities(sphere):
+    # a notch through the free surface
+    keep = _remove_ball(sphere, [0.0, 0.0, R], 0.35 * R)
+    assert a.cavities(sphere.positions[keep], sphere.volumes[keep]).count == 0
+    # a central hole drilled open to the outside by a channel of radius 0.15 R along +x
+    x = sphere.positions
+    channel = (x[:, 0] > 0.0) & (np.hypot(x[:, 1], x[:, 2]) < 0.15 * R)
+    keep = _remove_ball(sphere, [0.0, 0.0, 0.0], 0.3 * R) & ~channel
+    assert a.cavities(x[keep], sphere.volumes[keep]).count == 0
+    # the same hole closed again is a cavity
+    keep = _remove_ball(sphere, [0.0, 0.0, 0.0], 0.3 * R)
+    assert a.cavities(x[keep], sphere.volumes[keep]).count == 1
+
+
+def test_disc_with_hole():
+    d = g.lattice_disc(R, R / 40.0)
+    c, rh = np.array([0.2 * R, -0.3 * R]), 0.3 * R
+    keep = _remove_ball(d, c, rh)
+    rep = a.cavities(d.positions[keep], d.volumes[keep])
+    assert rep.count == 1 and rep.centroids.shape == (1, 2)
+    assert rep.volume == pytest.approx(math.pi * rh**2, rel=0.25)
+    assert np.linalg.norm(rep.centroids[0] - c) < 2.0 * d.spacing
+
+
+def test_cavity_options(sphere):
+    keep = _remove_ball(sphere, [0.0, 0.0, 0.0], 0.3 * R)
+    x, v = sphere.positions[keep], sphere.volumes[keep]
+    big = a.cavities(x, v, min_voxels=10**7)
+    assert big.count == 0
+    # far-flying particles are left out through bounds
+    far = np.vstack([x, [[50.0 * R, 0.0, 0.0]]])
+    vfar = np.append(v, v[0])
+    with pytest.raises(ValueError, match="max_voxels"):
+        a.cavities(far, vfar, max_voxels=1e7)
+    rep = a.cavities(far, vfar, bounds=(-1.2 * R * np.ones(3), 1.2 * R * np.ones(3)), max_voxels=1e7)
+    assert rep.count == 1
+
+
+def test_line_probe(sphere):
+    p = sphere
+    h = 1.3 * p.spacing
+    pts = a.line_points([0.0, -1.3 * R, 0.3 * R], [0.0, 1.3 * R, 0.3 * R], 121)
+    assert pts.shape == (121, 3)
+    x = p.positions
+    lin = 1.0 + (0.5 * x[:, 0] + 2.0 * x[:, 1] - x[:, 2]) / R
+    out = a.line_probe(pts, x, p.volumes, h, {"lin": lin, "c": np.full(p.n, 3.0), "x": x})
+    exact = 1.0 + (0.5 * pts[:, 0] + 2.0 * pts[:, 1] - pts[:, 2]) / R
+    r = np.linalg.norm(pts, axis=1)
+    interior = r < R - 2.0 * h
+    outside = r > R + 2.0 * h
+    assert interior.sum() > 50 and outside.sum() > 5
+    rel = np.abs(out["lin"][interior] - exact[interior]) / np.abs(exact).max()
+    assert rel.max() < 1e-3
+    inside = ~np.isnan(out["c"])
+    np.testing.assert_allclose(out["c"][inside], 3.0, rtol=1e-13)
+    assert np.all(np.isnan(out["lin"][outside])) and np.all(np.isnan(out["c"][outside]))
+    assert not np.any(np.isnan(out["lin"][r < R]))
+    assert out["x"].shape == (121, 3)
+    np.testing.assert_allclose(out["x"][interior], pts[interior], atol=1e-3 * R)
+    # per-particle h equal to the scalar gives the same; another kernel also reproduces a constant
+    out2 = a.line_probe(pts, x, p.volumes, np.full(p.n, h), {"lin": lin})
+    np.testing.assert_allclose(out2["lin"], out["lin"], rtol=1e-12)
+    out3 = a.line_probe(pts, x, p.volumes, h, {"c": np.full(p.n, -2.0)}, kernel="wendland_c2")
+    np.testing.assert_allclose(out3["c"][inside], -2.0, rtol=1e-13)
+
+
+def test_line_probe_1d():
+    p = g.line(1.0, 100)
+    out = a.line_probe(np.array([[-0.6], [0.0], [0.123]]), p.positions, p.volumes, 0.013, {"x": p.positions[:, 0]})
+    assert np.isnan(out["x"][0])
+    np.testing.assert_allclose(out["x"][1:], [0.0, 0.123], atol=1e-4)  # kernel first-moment error
+
+
+def test_conservation():
+    m = np.array([1.0, 2.0, 3.0])
+    u = np.array([[1.0, 0.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, 0.0]])
+    c = a.conservation(m, u)
+    assert c["mass"] == 6.0
+    np.testing.assert_allclose(c["momentum"], [1.0, -4.0, 0.0])
+    assert c["kinetic_energy"] == pytest.approx(0.5 * (1.0 + 2.0 * 4.0))
+    assert c["momentum_scale"] == pytest.approx(1.0 + 4.0)
+
+
+def test_l1_error_and_order():
+    x = np.linspace(0.0, 1.0, 11)
+    e = np.ones(11)
+    v = e.copy()
+    v[3] = 1.5
+    assert a.l1_error(x, v, e) == pytest.approx(0.5 / 11.0)
+    assert a.l1_error(x, v, e, x > 0.5) == 0.0
+    assert a.l1_error(x, v, e, lambda xx: xx < 0.5) == pytest.approx(0.5 / 5.0)
+    with pytest.raises(ValueError):
+        a.l1_error(x, v, np.zeros(11))
+    ns = np.array([50, 100, 200, 400])
+    assert a.observed_order(ns, 3.0 * ns**-2.0) == pytest.approx(2.0)
+    assert a.observed_order(ns, 0.7 * ns**-1.0 * (1 + 0.01 * np.array([1, -1, 1, -1]))) == pytest.approx(1.0, abs=0.02)
+    assert a.observed_order(ns, 1e-3 * ns**0.5) == pytest.approx(-0.5)  # diverging: negative

@@ -14,6 +14,15 @@ import taichi as ti
 SUPPORT = 2.0  # support radius in units of h, for every kernel here
 
 
+@ti.func
+def _ipow(h, k: ti.template()):
+    """h**k for a compile-time integer k, as plain multiplications (no libm pow in the pair loop)."""
+    r = h
+    for _ in ti.static(range(k - 1)):
+        r *= h
+    return r
+
+
 @ti.data_oriented
 class CubicSpline:
     """M4 cubic B-spline."""
@@ -32,8 +41,9 @@ class CubicSpline:
         if q < 1.0:
             f = 1.0 - 1.5 * q * q + 0.75 * q * q * q
         elif q < 2.0:
-            f = 0.25 * (2.0 - q) ** 3
-        return self.sigma * f / h ** self.dim
+            t = 2.0 - q
+            f = 0.25 * t * t * t
+        return self.sigma * f / _ipow(h, self.dim)
 
     @ti.func
     def dw(self, r, h):
@@ -42,8 +52,9 @@ class CubicSpline:
         if q < 1.0:
             f = -3.0 * q + 2.25 * q * q
         elif q < 2.0:
-            f = -0.75 * (2.0 - q) ** 2
-        return self.sigma * f / h ** (self.dim + 1)
+            t = 2.0 - q
+            f = -0.75 * t * t
+        return self.sigma * f / _ipow(h, self.dim + 1)
 
     def w_np(self, r, h):
         q = np.asarray(r, dtype=np.float64) / h
@@ -77,7 +88,7 @@ class WendlandC2:
                 f = s * s * s * (1.5 * q + 1.0)
             else:
                 f = s * s * s * s * (2.0 * q + 1.0)
-        return self.sigma * f / h ** self.dim
+        return self.sigma * f / _ipow(h, self.dim)
 
     @ti.func
     def dw(self, r, h):
@@ -89,7 +100,7 @@ class WendlandC2:
                 f = -3.0 * q * s * s
             else:
                 f = -5.0 * q * s * s * s
-        return self.sigma * f / h ** (self.dim + 1)
+        return self.sigma * f / _ipow(h, self.dim + 1)
 
     def w_np(self, r, h):
         q = np.asarray(r, dtype=np.float64) / h

@@ -30,11 +30,15 @@ class ParticleSet:
         # primitives, derived each step
         self.rho, self.u, self.p, self.c = sca(), vec(), sca(), sca()
         # MUSCL: gradients and half-step predicted values (equal to the primitives for Godunov)
-        self.grad_rho = vec()
+        self.grad_p = vec()
         self.grad_u = ti.Matrix.field(dim, dim, float, shape=n, layout=ti.Layout.SOA)
-        self.rho_t, self.u_t = sca(), vec()
+        self.rho_t, self.p_t, self.u_t = sca(), sca(), vec()
         # right-hand sides
         self.dw, self.dm, self.dmom = sca(), sca(), vec()
+
+    def _np(self, a) -> np.ndarray:
+        """numpy array in the fields' float type (from_numpy would warn on f64 -> f32)."""
+        return np.ascontiguousarray(a, dtype=np.float32 if self.w.dtype == ti.f32 else np.float64)
 
     def set_state(self, positions: np.ndarray, volumes: np.ndarray, density: np.ndarray,
                   velocity: np.ndarray, h: np.ndarray) -> None:
@@ -45,14 +49,8 @@ class ParticleSet:
         w = np.asarray(volumes, dtype=np.float64).reshape(n)
         rho = np.asarray(density, dtype=np.float64).reshape(n)
         m = w * rho
-        self.x.from_numpy(x)
-        self.w.from_numpy(w)
-        self.m.from_numpy(m)
-        self.mom.from_numpy(m[:, None] * u)
-        hh = np.broadcast_to(np.asarray(h, dtype=np.float64), (n,)).copy()
-        self.h.from_numpy(hh)
-        self.h0.from_numpy(hh)
-        self.support.from_numpy(SUPPORT * hh)
+        hh = np.broadcast_to(np.asarray(h, dtype=np.float64), (n,))
+        self.load_state({"x": x, "w": w, "m": m, "mom": m[:, None] * u, "h": hh, "h0": hh})
 
     def state(self) -> dict[str, np.ndarray]:
         """Conserved state as float64 numpy arrays (for checkpoints)."""
@@ -61,8 +59,8 @@ class ParticleSet:
     def load_state(self, st: dict[str, np.ndarray]) -> None:
         """Restore what :meth:`state` returned."""
         for k in ("x", "w", "m", "mom", "h", "h0"):
-            getattr(self, k).from_numpy(np.asarray(st[k]))
-        self.support.from_numpy(SUPPORT * np.asarray(st["h"]))
+            getattr(self, k).from_numpy(self._np(st[k]))
+        self.support.from_numpy(self._np(SUPPORT * np.asarray(st["h"])))
 
     def fields(self) -> dict[str, np.ndarray]:
         """Output arrays: positions, density, pressure, velocity, volume, mass, h (float64)."""

@@ -15,9 +15,11 @@ round-off of the sums.  Sums are gathered per particle (no float atomics): resul
 thread scheduling.
 
 Orders: ``godunov`` (piecewise-constant states) and ``muscl`` (MUSCL-Hancock, Toro ch. 14 adapted
-to particles): kernel-gradient-corrected gradients of density and velocity, half-step predictor
-(d rho/dt = -rho div u, du/dt = -grad p / rho), limited linear extrapolation to the pair midpoint
-(the limiter compares the extrapolated increment with half the particle difference), Riemann solve.
+to particles): kernel-gradient-corrected gradients of pressure and velocity, half-step predictor
+(d rho/dt = -rho div u, p = p(rho), du/dt = -grad p / rho), limited linear extrapolation of p and u
+to the pair midpoint (the limiter compares the extrapolated increment with half the particle
+difference), density from the EoS linearised about the particle, Riemann solve.  Reconstructing p
+rather than rho keeps pow() out of the pair loop (it stops LLVM vectorising it; DESIGN.md).
 With MUSCL the transport velocity u0 is the half-step predicted velocity.
 """
 
@@ -71,6 +73,7 @@ class SPHALE:
         ps.p[i] = self.eos.pressure(rho)
         ps.c[i] = self.eos.sound_speed(rho)
         ps.rho_t[i] = rho
+        ps.p_t[i] = ps.p[i]
         ps.u_t[i] = ps.u[i]
 
     @ti.kernel
@@ -81,11 +84,11 @@ class SPHALE:
 
     @ti.kernel
     def gradients(self, dt: float):
-        """Corrected gradients of rho and u, and the MUSCL-Hancock half-step predictor."""
+        """Corrected gradients of p and u, and the MUSCL-Hancock half-step predictor."""
         ps, nl = self.ps, self.nl
         for i in range(ps.n):
             a = ti.Matrix.zero(float, self.dim, self.dim)
-            g_rho = ti.Vector.zero(float, self.dim)
+            g_p = ti.Vector.zero(float, self.dim)
             g_u = ti.Matrix.zero(float, self.dim, self.dim)
             xi = ps.x[i]
             for k in range(nl.count[i]):
@@ -94,35 +97,40 @@ class SPHALE:
                 r = d.norm()
                 gw = -self.kernel.dw(r, 0.5 * (ps.h[i] + ps.h[j])) * ps.w[j] / r  # grad_i W = gw * d
                 a += gw * d.outer_product(d)
-                g_rho += gw * (ps.rho[j] - ps.rho[i]) * d
+                g_p += gw * (ps.p[j] - ps.p[i]) * d
                 g_u += gw * (ps.u[j] - ps.u[i]).outer_product(d)
             # a is symmetric: a_kl = sum w_j (d_k d_l) |W'|/r; raw = a . grad  ->  grad = a^-1 raw
             det = a.determinant()
             if ti.abs(det) > 1e-3:  # a ~ identity for a full kernel; fall back to raw sums near voids
                 inv = a.inverse()
-                g_rho = inv @ g_rho
+                g_p = inv @ g_p
                 g_u = g_u @ inv
-            ps.grad_rho[i] = g_rho
+            ps.grad_p[i] = g_p
             ps.grad_u[i] = g_u
             rho = ps.rho[i]
-            c2 = ps.c[i] * ps.c[i]
-            if self.eos.pressure_tait(rho) <= self.eos.p_floor:
-                c2 = 0.0  # below the cut-off the pressure is flat: no pressure gradient
-            ps.rho_t[i] = ti.max(rho - 0.5 * dt * rho * g_u.trace(), 0.5 * rho)
-            ps.u_t[i] = ps.u[i] - 0.5 * dt * c2 / rho * g_rho
+            rho_t = ti.max(rho - 0.5 * dt * rho * g_u.trace(), 0.5 * rho)
+            ps.rho_t[i] = rho_t
+            ps.p_t[i] = self.eos.pressure(rho_t)
+            ps.u_t[i] = ps.u[i] - 0.5 * dt / rho * g_p
 
     @ti.func
     def _reconstruct(self, a, b, half):
-        """Left state of particle ``a`` at the midpoint towards ``b`` (half = (x_b - x_a)/2)."""
+        """State (rho, p, c, u) of particle ``a`` extrapolated to the midpoint towards ``b``.
+
+        Pressure and velocity are reconstructed (limited); density follows from the linearised EoS
+        about the particle, rho = rho_a + (p - p_a) / c_a^2, so the pair loop needs no pow calls.
+        """
         ps = self.ps
-        rho = ps.rho_t[a]
+        p = ps.p_t[a]
         u = ps.u_t[a]
         if ti.static(self.muscl):
-            rho += self.limiter(ps.grad_rho[a].dot(half), 0.5 * (ps.rho_t[b] - ps.rho_t[a]))
+            p += self.limiter(ps.grad_p[a].dot(half), 0.5 * (ps.p_t[b] - ps.p_t[a]))
             du = ps.grad_u[a] @ half
             for c in ti.static(range(self.dim)):
                 u[c] += self.limiter(du[c], 0.5 * (ps.u_t[b][c] - ps.u_t[a][c]))
-        return rho, u
+        c_a = ps.c[a]
+        rho = ti.max(ps.rho_t[a] + (p - ps.p_t[a]) / (c_a * c_a), 0.5 * ps.rho_t[a])
+        return ti.Vector([rho, p, c_a]), u
 
     @ti.kernel
     def fluxes(self):
@@ -141,14 +149,10 @@ class SPHALE:
                 r = d.norm()
                 e = d / r
                 coef = -self.kernel.dw(r, 0.5 * (ps.h[a] + ps.h[b])) * ps.w[j]  # w_j |grad W|
-                rho_l, u_l = self._reconstruct(a, b, 0.5 * d)
-                rho_r, u_r = self._reconstruct(b, a, -0.5 * d)
-                pt_l = eos.pressure_tait(rho_l)
-                pt_r = eos.pressure_tait(rho_r)
-                p_l = ti.max(pt_l, eos.p_floor)
-                p_r = ti.max(pt_r, eos.p_floor)
-                c_l = ti.sqrt(eos.n * (pt_l + eos.B) / rho_l)
-                c_r = ti.sqrt(eos.n * (pt_r + eos.B) / rho_r)
+                s_l, u_l = self._reconstruct(a, b, 0.5 * d)
+                s_r, u_r = self._reconstruct(b, a, -0.5 * d)
+                rho_l, p_l, c_l = s_l[0], s_l[1], s_l[2]
+                rho_r, p_r, c_r = s_r[0], s_r[1], s_r[2]
                 un_l = u_l.dot(e)
                 un_r = u_r.dot(e)
                 s = 0.5 * (ps.u_t[a] + ps.u_t[b]).dot(e)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import use_backend
 
-from laserdrop import config
+from laserdrop import config, exact
 from laserdrop.simulation import Simulation
 
 
@@ -69,8 +69,8 @@ def test_strong_shock_125_gpa_stable():
     assert np.all(f["pressure"] >= sim.eos.p_cut - 1e-6 * sim.eos.B)
     assert l1(sim, f) < 2e-2
     x = f["x"][:, 0]
-    contact = 1147.3 * sim.t
-    plateau = (np.abs(x - contact) < 0.012e-3) & (np.abs(x - contact) > 0.004e-3)
+    # star plateau from the rarefaction tail (-0.083 mm) to the shock (+0.084 mm), away from the contact blip
+    plateau = ((x > -0.06e-3) & (x < -0.01e-3)) | ((x > 0.035e-3) & (x < 0.07e-3))
     assert np.allclose(f["pressure"][plateau], 3.536e10, rtol=0.03)
 
 
@@ -86,7 +86,12 @@ def test_two_rarefactions_without_and_with_cavitation():
     assert np.diff(np.sort(x)).max() < 1.5 * dx
     sim, f = tube(common + ["eos.p_cut=-50e6"])
     x = np.sort(f["x"][:, 0])
-    assert np.diff(x).max() > 3 * dx  # a gap opens: the liquid breaks
+    # the liquid breaks: the exact solution opens a gap between material moving at u_left* and u_right*
+    st = exact.star_state(sim.eos.rho0, -50.0, sim.eos.rho0, 50.0, sim.eos)
+    assert st.cavitated
+    gap_exact = (st.u_right - st.u_left) * sim.t
+    gap = np.diff(x).max() - dx
+    assert 0.6 * gap_exact < gap < 1.5 * gap_exact
     assert f["pressure"].min() >= -50e6 * (1 + 1e-9)
 
 

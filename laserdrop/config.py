@@ -9,8 +9,10 @@ a plain nested dict; :func:`dumps` writes it back as TOML (saved as ``scene.toml
 
 from __future__ import annotations
 
+import copy
 import difflib
 import math
+import re
 import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -121,6 +123,11 @@ SCHEMA: dict[str, Any] = {
         "vtu": Key(True, bool, "write particles_NNNN.vtu per frame"),
         "render": Key(True, bool, "write images per frame (slice/profile/3D view)"),
     },
+    "checkpoint": {
+        "every_steps": Key(0, int, "write a checkpoint every this many steps (0: off)", ge=0),
+        "every_minutes": Key(10.0, F, "write a checkpoint every this many wall-clock minutes (0: off)", ge=0),
+        "keep": Key(2, int, "number of newest checkpoints kept in <run dir>/checkpoints", ge=1, le=1000),
+    },
 }
 
 SCENE_SECTIONS: dict[str, dict[str, Any]] = {
@@ -155,7 +162,34 @@ def _defaults(schema: dict[str, Any]) -> dict[str, Any]:
 
 
 def _fmt(v: Any) -> str:
-    return repr(v) if not isinstance(v, float) else f"{v:g}"
+    """A value as the user would write it (floats short but still floats: 1000.0, 5e-09)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        s = f"{v:.10g}"
+        return s if any(c in s for c in ".einf") else s + ".0"
+    if isinstance(v, str):
+        return repr(v)
+    if isinstance(v, (int, type(None))):
+        return repr(v)
+    if isinstance(v, list):
+        text = "[" + ", ".join(_fmt(x) for x in v[:6]) + (", ...]" if len(v) > 6 else "]")
+    elif isinstance(v, dict):
+        items = list(v.items())
+        text = "{" + ", ".join(f"{k} = {_fmt(x)}" for k, x in items[:6]) + (", ...}" if len(items) > 6 else "}")
+    else:  # TOML dates and times
+        text = str(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+_TYPE_NAMES = {float: "number", int: "integer", bool: "boolean (true or false)", str: "string",
+               list: "list", dict: "table"}
+
+
+def _type_text(want: tuple[type, ...]) -> str:
+    names = [_TYPE_NAMES.get(t, t.__name__) for t in want if not (t is int and float in want)]
+    text = " or ".join(names)
+    return ("an " if text[0] in "aeiou" else "a ") + text
 
 
 def _suggest(word: str, options: Iterable[str]) -> str:
@@ -168,11 +202,11 @@ def _check(path: str, key: Key, v: Any) -> Any:
     if v is None and key.optional:
         return None
     want = key.type if isinstance(key.type, tuple) else (key.type,)
-    names = "/".join("number" if t is float else t.__name__ for t in want if not (t is int and float in want))
-    if isinstance(v, bool) and bool not in want:
-        raise ConfigError(f"{path}={_fmt(v)} is not allowed; expected a {names}")
-    if not isinstance(v, want):
-        raise ConfigError(f"{path}={_fmt(v)} is not allowed; expected a {names}")
+    if (isinstance(v, bool) and bool not in want) or not isinstance(v, want):
+        hint = ""
+        if int in want and float not in want and isinstance(v, float) and math.isfinite(v) and v == int(v):
+            hint = f" (write {int(v)} without a decimal point or exponent)"
+        raise ConfigError(f"{path}={_fmt(v)} is not allowed; expected {_type_text(want)}{hint}")
     if float in want and not isinstance(v, bool):
         v = float(v)
         if not math.isfinite(v):
@@ -181,7 +215,8 @@ def _check(path: str, key: Key, v: Any) -> Any:
         items = []
         for i, item in enumerate(v):
             if isinstance(item, bool) or not isinstance(item, key.item_type):
-                raise ConfigError(f"{path}[{i}]={_fmt(item)} is not allowed; expected a number")
+                raise ConfigError(f"{path}[{i}]={_fmt(item)} is not allowed; expected a number "
+                                  f"(a list of numbers, e.g. [1e-9, 2e-9])")
             if not math.isfinite(float(item)):
                 raise ConfigError(f"{path}[{i}]={_fmt(item)} is not allowed; expected a finite number")
             items.append(float(item))
@@ -209,7 +244,12 @@ def _merge(schema: dict[str, Any], base: dict[str, Any], over: dict[str, Any], p
     for k, v in over.items():
         path = prefix + k
         if k not in schema:
-            raise ConfigError(f"unknown key {path!r}; allowed here: {', '.join(schema)}{_suggest(k, schema)}")
+            if not prefix and k in SCENE_SECTIONS:
+                owners = [name for name, cls in _scene_classes().items() if k in cls.sections]
+                raise ConfigError(f"section [{k}] is not allowed for this scene; it belongs to scene "
+                                  f"{' / '.join(map(repr, owners)) or '(none)'} (set scene = ...)")
+            where = f" in [{prefix.rstrip('.')}]" if prefix else ""
+            raise ConfigError(f"unknown key {path!r}; allowed{where}: {', '.join(schema)}{_suggest(k, schema)}")
         spec = schema[k]
         if isinstance(spec, dict):
             if not isinstance(v, dict):
@@ -221,23 +261,55 @@ def _merge(schema: dict[str, Any], base: dict[str, Any], over: dict[str, Any], p
             base[k] = _check(path, spec, v)
 
 
+_AT_LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
+
+
 def parse_toml(text: str, source: str = "<scene>") -> dict[str, Any]:
-    """Parse TOML; malformed input raises ConfigError with line and column."""
+    """Parse TOML; malformed input raises ConfigError naming the line and column."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+        msg = str(exc)
+        m = _AT_LINE.search(msg)
+        if m is None:  # "(at end of document)"
+            lines = text.splitlines() or [""]
+            end = re.search(r"\s*\(at end of document\)\s*$", msg)
+            if end:
+                msg = msg[: end.start()]
+            where = f"line {len(lines)}, column {len(lines[-1]) + 1} (end of file)"
+        else:
+            msg = msg[: m.start()]
+            where = f"line {m.group(1)}, column {m.group(2)}"
+        raise ConfigError(f"{source}: malformed TOML at {where}: {msg}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: malformed TOML: arrays or tables nested too deeply") from None
 
 
 def load_file(path: str | Path) -> dict[str, Any]:
-    """Read a scene file (missing or unreadable files raise ConfigError)."""
+    """Read a scene file (missing, unreadable or non-UTF-8 files raise ConfigError)."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"scene file {str(p)!r} is a directory; give a .toml file, e.g. scenes/shock_tube.toml")
     if not p.is_file():
-        raise ConfigError(f"scene file {str(p)!r} does not exist")
+        hint = ""
+        presets = Path(__file__).resolve().parent.parent / "scenes"
+        if presets.is_dir():
+            names = [f.name for f in sorted(presets.glob("*.toml"))]
+            close = difflib.get_close_matches(p.name, names, n=1)
+            hint = f" (did you mean {str(presets / close[0])!r}?)" if close else \
+                f" (preset scenes: {', '.join(names)} in {presets})" if names else ""
+        raise ConfigError(f"scene file {str(p)!r} does not exist{hint}")
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"scene file {str(p)!r} cannot be read: {exc}") from None
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"scene file {str(p)!r} cannot be read: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise ConfigError(f"scene file {str(p)!r} is not UTF-8 text: byte 0x{data[exc.start]:02x} at line {line}, "
+                          f"column {col}") from None
     return parse_toml(text, str(p))
 
 
@@ -247,13 +319,15 @@ def parse_override(item: str) -> tuple[list[str], Any]:
         raise ConfigError(f"--set {item!r} is not allowed; expected key=value, e.g. --set time.end=2e-9")
     key, text = item.split("=", 1)
     key = key.strip()
-    if not key or any(not part for part in key.split(".")):
+    parts = [part.strip() for part in key.split(".")]
+    if not key or any(not part for part in parts):
         raise ConfigError(f"--set {item!r} is not allowed; the key must be dotted names like eos.p_cut")
+    text = text.strip()
     try:
-        value = tomllib.loads(f"v = {text.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text.strip()
-    return key.split("."), value
+        value = tomllib.loads(f"v = {text}")["v"] if "\n" not in text and "\r" not in text else text
+    except (tomllib.TOMLDecodeError, RecursionError):
+        value = text
+    return parts, value
 
 
 def _nest(parts: list[str], value: Any) -> dict[str, Any]:
@@ -271,18 +345,27 @@ def _deep_update(a: dict[str, Any], b: dict[str, Any]) -> None:
             a[k] = v
 
 
+def _scene_classes():
+    from .scenes import SCENES
+
+    return SCENES
+
+
 def resolve(raw: dict[str, Any], overrides: Iterable[str] = ()) -> dict[str, Any]:
-    """Defaults + scene-file table + ``--set`` overrides -> validated, complete scene dict."""
+    """Defaults + scene-file table + ``--set`` overrides -> validated, complete scene dict.
+
+    Every problem raises :class:`ConfigError`; ``raw`` is not modified.
+    """
+    if not isinstance(raw, dict):
+        raise ConfigError(f"a scene must be a table of keys, not {_fmt(raw)}")
     merged: dict[str, Any] = {}
-    _deep_update(merged, raw)
+    _deep_update(merged, copy.deepcopy(raw))
     for item in overrides:
         parts, value = parse_override(item)
         _deep_update(merged, _nest(parts, value))
     scene_name = merged.get("scene", SCHEMA["scene"].default)
     _check("scene", SCHEMA["scene"], scene_name)
-    from .scenes import SCENES
-
-    scene_cls = SCENES[scene_name]
+    scene_cls = _scene_classes()[scene_name]
     schema = dict(SCHEMA)
     for sec in scene_cls.sections:
         schema[sec] = SCENE_SECTIONS[sec]

@@ -20,6 +20,12 @@ class Progress:
         self.t0 = time.perf_counter()
         self.last = -1e9
         self.drawn = False
+        self.t_start, self.steps_start = 0.0, 0
+
+    def resume(self, t: float, steps: int) -> None:
+        """Continue from a checkpoint: rate and ETA count only what this session computes."""
+        self.t0 = time.perf_counter()
+        self.t_start, self.steps_start = t, steps
 
     def update(self, t: float, steps: int) -> None:
         if not self.enabled:
@@ -30,8 +36,9 @@ class Progress:
         self.last = now
         el = now - self.t0
         frac = min(max(t / self.t_end, 0.0), 1.0)
-        eta = el * (1 - frac) / frac if frac > 0 else float("nan")
-        rate = steps / el if el > 0 else 0.0
+        done = (t - self.t_start) / self.t_end
+        eta = el * (1 - frac) / done if done > 0 else float("nan")
+        rate = (steps - self.steps_start) / el if el > 0 else 0.0
         bar = "#" * int(30 * frac)
         line = (f"[{bar:<30}] {100 * frac:5.1f}%  t={t * 1e9:9.3f} ns  step {steps:7d}  "
                 f"{rate:7.1f} steps/s  ETA {eta:6.0f} s")

@@ -164,3 +164,4 @@ def register(cls: type[Scene]) -> type[Scene]:
 
 
 from . import droplet as _droplet  # noqa: E402,F401  (registers the droplet scene)
+from . import implosion as _implosion  # noqa: E402,F401  (registers the 2D implosion scene)

@@ -68,7 +68,9 @@ class Simulation:
         self.steps = 0
         self.pairs = 0  # pair interactions evaluated (sum of neighbour counts over steps)
         self.step_wall = 0.0  # wall time inside steps [s]
+        self._pairs_per_step = 0
         self.progress = progress
+        self.on_step = None  # called as on_step(sim) after every step (checkpoints, interrupts)
 
     @property
     def n(self) -> int:
@@ -85,18 +87,47 @@ class Simulation:
                 f"volume {f['volume'][bad]:.6g}")
         return self.cfg["time"]["cfl"] * dt_min
 
+    def _collapse(self, dt: float) -> PhysicsError:
+        f = self.ps.fields()
+        speed = f["sound_speed"] + np.linalg.norm(f["velocity"], axis=1)
+        k = int(np.argmin(f["h"] / np.maximum(speed, 1e-300)))
+        return PhysicsError(
+            f"time step collapsed to {dt:.3g} s at step {self.steps}, t={self.t:.6g} s: particle {k} at "
+            f"x={f['x'][k].tolist()} has h {f['h'][k]:.3g} m, speed c+|u| {speed[k]:.3g} m/s, "
+            f"density {f['density'][k]:.6g}")
+
+    def state(self) -> dict[str, Any]:
+        """Everything a checkpoint needs to continue bitwise: the conserved particle arrays in the
+        fields' own dtype, time, step and pair counters."""
+        arrays = {k: getattr(self.ps, k).to_numpy() for k in ("x", "w", "m", "mom", "h", "h0")}
+        return {"arrays": arrays, "t": self.t, "steps": self.steps, "pairs": self.pairs,
+                "pairs_per_step": self._pairs_per_step, "step_wall": self.step_wall}
+
+    def load_state(self, st: dict[str, Any]) -> None:
+        """Restore what :meth:`state` returned (primitives are recomputed from the conserved state)."""
+        self.ps.load_state(st["arrays"])
+        self.scheme.primitives()
+        self.t = float(st["t"])
+        self.steps = int(st["steps"])
+        self.pairs = int(st["pairs"])
+        self._pairs_per_step = int(st["pairs_per_step"])
+        self.step_wall = float(st.get("step_wall", 0.0))
+
     def advance_to(self, t_end: float) -> None:
         """Step until t == t_end (the last step is shortened to land on it)."""
         max_steps = self.cfg["time"]["max_steps"]
         while self.t < t_end * (1 - 1e-12):
             dt = self.dt()
             if dt <= 1e-12 * max(self.cfg["time"]["end"], 1e-30):
-                raise PhysicsError(f"time step collapsed to {dt:.3g} s at step {self.steps}, t={self.t:.6g} s")
+                raise self._collapse(dt)
             dt = min(dt, t_end - self.t)
             if t_end - self.t - dt < 1e-3 * dt:
                 dt = t_end - self.t
             t0 = time.perf_counter()
-            self.scheme.step(dt)
+            try:
+                self.scheme.step(dt)
+            except PhysicsError as exc:  # e.g. the neighbour search: say where in the run
+                raise PhysicsError(f"at step {self.steps + 1}, t={self.t:.6g} s: {exc}") from exc
             self.steps += 1
             if self.steps % 16 == 1:  # pair count changes slowly; sampling it is cheap
                 self._pairs_per_step = self.nl.pairs()
@@ -107,6 +138,8 @@ class Simulation:
                 raise PhysicsError(f"time.max_steps={max_steps} reached at t={self.t:.6g} s")
             if self.progress is not None:
                 self.progress.update(self.t, self.steps)
+            if self.on_step is not None:
+                self.on_step(self)
         backend.sync()
 
     def fields(self) -> dict[str, np.ndarray]:

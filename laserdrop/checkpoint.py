@@ -1,0 +1,220 @@
+"""Checkpoints: everything needed to continue a run exactly where it stopped.
+
+A checkpoint is one ``.npz`` file in ``<run dir>/checkpoints/``, named after its step
+(``checkpoint_000001234.npz``), written atomically (temporary name, fsync, then ``os.replace``):
+
+* the conserved particle arrays ``x, w, m, mom, h, h0`` in the fields' own dtype (float32 in f32
+  runs), so a resumed run continues bitwise;
+* ``meta`` (JSON): time, step and pair counters, the next output frame, the PVD entries, the
+  conservation totals at t = 0, wall time used so far, the resolved scene, arch, precision, threads
+  and the laserdrop version;
+* ``scene`` (pickle of plain Python data only: lists, dicts, numbers, strings, booleans, None): the
+  per-frame state the scene object keeps (e.g. the droplet's timeline rows), restored into it.
+
+:func:`compatible` refuses a resume whose scene, arch or precision differ from the checkpoint's.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import pickle
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .errors import BackendError, ConfigError, OutputError
+from .vtk_io import atomic_path
+
+FORMAT = 1
+FOLDER = "checkpoints"
+ARRAYS = ("x", "w", "m", "mom", "h", "h0")
+_NAME = re.compile(r"^checkpoint_(\d+)\.npz$")
+
+# Keys that may differ between a checkpoint and the resumed run (they do not change the physics).
+RESUME_FREE = ("checkpoint.", "output.dir", "output.render", "render.live", "render.animations",
+               "time.max_steps", "time.cfl")
+# Scene attributes never saved (the configuration and the EoS are rebuilt from the scene file).
+_SCENE_SKIP = {"cfg", "eos"}
+
+
+@dataclass
+class Checkpoint:
+    path: Path
+    meta: dict[str, Any]
+    arrays: dict[str, np.ndarray]
+    scene: dict[str, Any]
+
+    @property
+    def steps(self) -> int:
+        return int(self.meta["steps"])
+
+    @property
+    def t(self) -> float:
+        return float(self.meta["t"])
+
+
+def folder(run_dir: Path) -> Path:
+    return Path(run_dir) / FOLDER
+
+
+def list_checkpoints(run_dir: Path) -> list[Path]:
+    """Checkpoint files of a run, oldest (lowest step) first."""
+    d = folder(run_dir)
+    if not d.is_dir():
+        return []
+    found = [(int(m.group(1)), p) for p in d.iterdir() if (m := _NAME.match(p.name))]
+    return [p for _, p in sorted(found)]
+
+
+# ---- scene state ------------------------------------------------------------------------------------
+
+def _plain(v: Any, depth: int = 0) -> bool:
+    if depth > 20:
+        return False
+    if v is None or isinstance(v, (bool, int, float, str)):
+        return True
+    if isinstance(v, (list, tuple)):
+        return all(_plain(x, depth + 1) for x in v)
+    if isinstance(v, dict):
+        return all(isinstance(k, (str, int)) and _plain(x, depth + 1) for k, x in v.items())
+    return False
+
+
+def scene_state(scene) -> dict[str, Any]:
+    """The scene object's attributes that are plain Python data (per-frame rows, flags, image lists)."""
+    return {k: v for k, v in vars(scene).items() if k not in _SCENE_SKIP and _plain(v)}
+
+
+class _PlainUnpickler(pickle.Unpickler):
+    def find_class(self, module, name):  # plain data never needs a class: refuse any
+        raise pickle.UnpicklingError(f"checkpoint scene state refers to {module}.{name}")
+
+
+# ---- write ------------------------------------------------------------------------------------------
+
+def save(run_dir: Path, sim, *, next_index: int, pvd: list, tot0: dict, wall_time: float,
+         keep: int = 2, extra: dict[str, Any] | None = None) -> Path:
+    """Write a checkpoint of ``sim`` atomically; keep the newest ``keep`` checkpoints."""
+    from . import backend
+
+    st = sim.state()
+    b = backend.current()
+    meta = {"format": FORMAT, "laserdrop": __version__, "written": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "t": st["t"], "steps": st["steps"], "pairs": st["pairs"], "pairs_per_step": st["pairs_per_step"],
+            "step_wall": st["step_wall"], "next_index": int(next_index),
+            "pvd": [[float(t), str(name)] for t, name in pvd], "tot0": tot0, "wall_time": float(wall_time),
+            "cfg": sim.cfg, "arch": b.arch, "precision": b.precision, "threads": b.threads,
+            "particles": sim.n, **(extra or {})}
+    d = folder(run_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / f"checkpoint_{st['steps']:09d}.npz"
+    payload = {k: np.ascontiguousarray(v) for k, v in st["arrays"].items()}
+    payload["meta"] = np.frombuffer(json.dumps(meta).encode("utf-8"), dtype=np.uint8)
+    payload["scene"] = np.frombuffer(pickle.dumps(scene_state(sim.scene), protocol=4), dtype=np.uint8)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **payload)
+            fh.flush()
+            os.fsync(fh.fileno())
+    for old in list_checkpoints(run_dir)[:-keep]:
+        if old != path:
+            old.unlink(missing_ok=True)
+    return path
+
+
+# ---- read -------------------------------------------------------------------------------------------
+
+def load(path: Path) -> Checkpoint:
+    """Read one checkpoint file (OutputError if it is damaged or not a laserdrop checkpoint)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: np.array(z[k]) for k in ARRAYS}
+            meta = json.loads(bytes(z["meta"]).decode("utf-8"))
+            scene = _PlainUnpickler(io.BytesIO(bytes(z["scene"]))).load()
+    except Exception as exc:  # zip, json, pickle, missing key: all "damaged"
+        raise OutputError(f"checkpoint {str(path)!r} cannot be read ({type(exc).__name__}: {exc})") from None
+    if meta.get("format") != FORMAT:
+        raise OutputError(f"checkpoint {str(path)!r} has format {meta.get('format')!r}; this laserdrop "
+                          f"reads format {FORMAT}")
+    return Checkpoint(Path(path), meta, arrays, scene)
+
+
+def latest(run_dir: Path, warn=None) -> Checkpoint:
+    """The newest readable checkpoint of a run (older ones are tried if the newest is damaged)."""
+    paths = list_checkpoints(run_dir)
+    if not paths:
+        raise OutputError(f"run directory {str(run_dir)!r} has no checkpoint to resume from; checkpoints "
+                          f"are written every checkpoint.every_steps steps / checkpoint.every_minutes minutes "
+                          f"and on Ctrl-C or SIGTERM (use --overwrite to start again)")
+    errors = []
+    for p in reversed(paths):
+        try:
+            return load(p)
+        except OutputError as exc:
+            errors.append(str(exc))
+            if warn is not None:
+                warn(f"{exc}; trying an older checkpoint")
+    raise OutputError(f"no readable checkpoint in {str(folder(run_dir))!r}: {errors[0]}")
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[prefix + k] = v
+    return out
+
+
+def _free(key: str) -> bool:
+    return any(key == f or (f.endswith(".") and key.startswith(f)) for f in RESUME_FREE)
+
+
+def differences(old: dict[str, Any], new: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """(key, checkpoint value, new value) for every key that differs and must not."""
+    a, b = _flat(old), _flat(new)
+    out = []
+    for k in sorted(set(a) | set(b)):
+        if _free(k):
+            continue
+        va, vb = a.get(k, "<absent>"), b.get(k, "<absent>")
+        if isinstance(va, list):
+            va = [float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x for x in va]
+        if isinstance(vb, list):
+            vb = [float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x for x in vb]
+        if va != vb:
+            out.append((k, va, vb))
+    return out
+
+
+def free_changes(old: dict[str, Any], new: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """Keys that may change on resume and did (written to run.log)."""
+    a, b = _flat(old), _flat(new)
+    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if _free(k) and a.get(k) != b.get(k)]
+
+
+def compatible(ck: Checkpoint, cfg: dict[str, Any], arch: str, precision: str) -> None:
+    """Refuse to resume with another scene, arch or precision (one clear line each)."""
+    m = ck.meta
+    if (m["arch"], m["precision"]) != (arch, precision):
+        raise BackendError(f"cannot resume: the checkpoint at step {ck.steps} was written with --arch {m['arch']} "
+                           f"--precision {m['precision']}, not --arch {arch} --precision {precision}; "
+                           f"resume with the same arch and precision")
+    diff = differences(m["cfg"], cfg)
+    if diff:
+        from .config import _fmt
+
+        shown = "; ".join(f"{k} = {_fmt(a)} in the checkpoint, {_fmt(b)} now" for k, a, b in diff[:3])
+        more = f" (and {len(diff) - 3} more)" if len(diff) > 3 else ""
+        raise ConfigError(f"cannot resume: the scene differs from the checkpoint's: {shown}{more}; resume with "
+                          f"the same scene file and --set options, or use --overwrite to start again")
+    if m.get("particles") not in (None, int(ck.arrays["w"].shape[0])):
+        raise OutputError(f"checkpoint {str(ck.path)!r} is inconsistent (particle count)")

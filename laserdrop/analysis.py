@@ -104,6 +104,7 @@ def cavities(
     bounds: tuple[np.ndarray, np.ndarray] | None = None,
     max_voxels: float = 2e8,
     wall_correction: bool = True,
+    closing: int = 0,
 ) -> CavityReport:
     """Enclosed cavities of a particle cloud (3D volumes [m^3], 2D areas [m^2]).
 
@@ -119,6 +120,9 @@ def cavities(
     rather than of the region farther than radius_factor s from every particle; measured on a
     lattice sphere with a spherical hole of 6 spacings radius: 1.006 x the removed cells' volume
     (raw 0.71).  ``raw_volume`` is the total without it; centroids are those of the raw voxels.
+
+    ``closing`` > 0 closes the liquid mask morphologically by that many voxels first (dilation, then
+    erosion), so that pinholes in a broken liquid shell do not connect the hollow to the outside.
 
     ``bounds = (lo, hi)`` [m] keeps only particles inside that box (e.g. to leave out far-flying
     ablated particles); a grid above ``max_voxels`` raises ValueError.  Timing: 0.8-1.5 s for 250k
@@ -140,7 +144,10 @@ def cavities(
     if voxel is None:
         voxel = 0.5 * float(np.median(size))
     radii = radius_factor * size
-    liquid, lo = _liquid_mask(positions, radii, voxel, 2, max_voxels)
+    liquid, lo = _liquid_mask(positions, radii, voxel, 2 + closing, max_voxels)
+    if closing > 0:  # close pinholes in a broken shell so that the hollow inside still counts as enclosed
+        ball = ndimage.generate_binary_structure(dim, dim)
+        liquid = ndimage.binary_closing(liquid, structure=ball, iterations=closing)
 
     face = ndimage.generate_binary_structure(dim, 1)
     lab, nlab = ndimage.label(~liquid, structure=face)
@@ -180,7 +187,7 @@ def cavitation(
     rho_liquid: float,
     link: float,
     depth: float = 2.0,
-    min_particles: int = 4,
+    min_particles: int = 8,
     threshold: float = 1e-2,
     max_voxels: float = 2e8,
 ) -> CavityReport:
@@ -190,8 +197,9 @@ def cavitation(
     density at the cut-off, ``rho_liquid`` = rho(p_cut), and the excess of its SPH volume over the
     liquid volume, w_i - m_i / rho_liquid, is void (vapour of negligible density).  A particle is
     *cavitated* if that void fraction exceeds ``threshold`` and it lies *inside* the body, at least
-    ``depth`` particle sizes from the free surface (the body is the filled voxelisation of the
-    particles' SPH volumes; so ablating, stretched surface material does not count).  Cavities are
+    ``depth`` median particle sizes from the free surface (the body is the filled voxelisation of
+    the particles' liquid volumes m_i / rho_liquid on a grid of one particle size, eroded ``depth``
+    times; so ablating, stretched surface material does not count).  Cavities are
     the connected groups of cavitated particles (linked when closer than ``link`` [m], e.g. 2h) with
     at least ``min_particles``; their volume is the summed void, their centroid void-weighted.
     """
@@ -203,13 +211,19 @@ def cavitation(
     empty = CavityReport(0.0, 0, np.zeros((0, dim)), np.zeros(0), 0.0, 0.0)
     if not cav.any():
         return empty
-    size = volumes ** (1.0 / dim)
-    voxel = 0.5 * float(np.median(size))
+    liquid = np.asarray(masses, dtype=np.float64) / rho_liquid
+    size = liquid ** (1.0 / dim)  # liquid size: stretched particles do not inflate the body
+    voxel = float(np.median(size))  # coarse grid: only "inside the body or not" is asked
     body, lo = _liquid_mask(positions, RADIUS_FACTOR * size, voxel, 2, max_voxels)
-    body = ndimage.binary_fill_holes(body)
-    inner = ndimage.distance_transform_edt(body) * voxel  # distance to the outside [m]
+    face = ndimage.generate_binary_structure(dim, 1)
+    lab, _ = ndimage.label(~body, structure=face)  # fill holes: keep only the outside component(s)
+    border = np.unique(np.concatenate([np.take(lab, e, axis=d).ravel() for d in range(dim) for e in (0, -1)]))
+    outside = np.isin(lab, border[border > 0])
+    k = max(int(round(depth)), 1)
+    full = ndimage.generate_binary_structure(dim, dim)  # chessboard steps: >= depth voxels along diagonals too
+    inner = ndimage.binary_erosion(~outside, structure=full, iterations=k, border_value=0)
     idx = np.clip(np.floor((positions[cav] - lo) / voxel).astype(np.int64), 0, np.array(body.shape) - 1)
-    deep = inner[tuple(idx.T)] >= depth * size[cav]
+    deep = inner[tuple(idx.T)]
     sel = np.flatnonzero(cav)[deep]
     if sel.size == 0:
         return empty._replace(voxel=voxel)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import io
+import time
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,8 @@ register_section("droplet", {
     "packing": Key("lattice", str, "lattice (cubic lattice clipped to the sphere) | pseudo_grid (paper's "
                    "tetrahedral pseudo-grid, variable volumes)", choices=geometry.PACKINGS),
     "preset": Key("coarser", str, "particle-independence preset: coarser ~25k, coarse ~66k, fine ~120k, "
-                  "finer ~220k particles; 'custom' uses droplet.resolution", choices=(*geometry.PRESETS, "custom")),
+                  "finer ~220k particles; 'custom' uses droplet.resolution",
+                  choices=(*geometry.PRESETS, "custom")),
     "resolution": Key(18.0, F, "with preset = 'custom': lattice spacings across the radius (R/dx), or "
                       "shells of the pseudo-grid", gt=1, le=400),
     "probe_z": Key(8e-6, F, "z of the line probe along y at x = 0 [m] (paper Fig 1)"),
@@ -55,8 +57,8 @@ register_section("render", {
 })
 
 TIMELINE_COLUMNS = ["time", "p_max", "p_max_x", "p_max_y", "p_max_z", "p_center", "cavity_volume",
-                    "cavity_count", "cavity_centroids", "void_volume", "void_count", "mass", "momentum_x", "momentum_y", "momentum_z",
-                    "kinetic_energy", "v_max", "rho_min", "rho_max"]
+                    "cavity_count", "cavity_centroids", "void_volume", "void_count", "mass", "momentum_x",
+                    "momentum_y", "momentum_z", "kinetic_energy", "v_max", "rho_min", "rho_max"]
 
 
 def _range(v: list[float], key: str) -> tuple[float, float] | None:
@@ -105,6 +107,7 @@ class Droplet(Scene):
         self.rows: list[dict[str, Any]] = []
         self.probe_done = False
         self.images: dict[str, list[str]] = {"slice": [], "view3d": []}
+        self.render_time = 0.0  # wall time spent on images and animations [s]
         return Initial(g.positions, g.volumes, rho, np.zeros_like(g.positions), g.spacing,
                        extra={"laser": self.laser.astype(np.uint8), "layer": g.layer})
 
@@ -116,8 +119,14 @@ class Droplet(Scene):
         return np.all((x >= lo) & (x <= hi), axis=1)
 
     def _cavities(self, fields) -> tuple[analysis.CavityReport | None, analysis.CavityReport | None]:
-        """(cavitation, void): cavitated liquid inside the body (void part of the particles whose
-        density fell below rho(p_cut)), and empty space enclosed by the particles' liquid volumes."""
+        """(cavity, void).
+
+        cavity: the void held by particles inside the body whose density fell below rho(p_cut), the
+        liquid density at the cut-off (``analysis.cavitation``: in this model the liquid cannot carry
+        more tension, so it tears and the excess volume w - m / rho(p_cut) is vapour/void).
+        void: empty space enclosed by the particles' liquid volumes (``analysis.cavities``, voxels
+        closed by two spacings); it also counts gaps between the ablating shell and the droplet.
+        """
         x = fields["x"]
         inside = self._bounds(x)
         rho_l = float(self.eos.density_np(max(self.eos.p_cut, -0.999 * self.eos.B)))
@@ -126,8 +135,9 @@ class Droplet(Scene):
                                       link=2.0 * float(np.median(fields["h"])))
         except ValueError:
             cav = None
-        try:
-            void = analysis.cavities(x[inside], fields["mass"][inside] / rho_l, voxel=0.5 * self.initial_spacing)
+        try:  # voxel = half a spacing; closing by 4 voxels = 2 spacings bridges pinholes in the shell
+            void = analysis.cavities(x[inside], fields["mass"][inside] / rho_l, voxel=0.5 * self.initial_spacing,
+                                     closing=4)
         except ValueError:
             void = None
         return cav, void
@@ -161,7 +171,9 @@ class Droplet(Scene):
         if not self.probe_done and t >= self.cfg["droplet"]["probe_time"] * (1 - 1e-9):
             self._write_probe(fields, t, run_dir)
         if self.cfg["output"]["render"]:
+            t0 = time.perf_counter()
             self._render(index, t, fields, speed, run_dir)
+            self.render_time += time.perf_counter() - t0
         return row
 
     def _write_timeline(self, run_dir) -> None:
@@ -223,14 +235,18 @@ class Droplet(Scene):
         if self.cfg["output"]["render"] and self.cfg["render"]["animations"]:
             from .render import animate
 
+            t0 = time.perf_counter()
             sl = animate(self.images["slice"], gif_path=run_dir / "slice.gif", mp4_path=run_dir / "slice.mp4")
             vw = animate(self.images["view3d"], mp4_path=run_dir / "view3d.mp4") if self.images["view3d"] else []
             out["animations"] = [str(p) for p in (*sl, *vw)]
+            self.render_time += time.perf_counter() - t0
+        out["render_time"] = self.render_time
         rows = [r for r in self.rows if r["cavity_count"] >= 0]
         first = next((r["time"] for r in rows if r["cavity_count"] > 0), None)
         out["timeline"] = {
             "p_max_initial": self.rows[0]["p_max"],
             "cavity_onset_time": first,
+            "cavity_volume_max": max((r["cavity_volume"] for r in rows), default=None),
             "cavity_volume_end": rows[-1]["cavity_volume"] if rows else None,
             "cavity_count_end": rows[-1]["cavity_count"] if rows else None,
             "v_max_end": self.rows[-1]["v_max"],

@@ -9,8 +9,10 @@ n_ij = (x_j - x_i)/|x_j - x_i|):
 
 G_E . n is the flux through an interface moving with u0(x_ij) . n = (u0_i + u0_j)/2 . n of the 1D
 Riemann problem along n: mass rho_E (u_E - u0).n, momentum rho_E u_E (u_E - u0).n + p_E n, with the
-tangential velocity taken upwind of the mass flux.  Each pair flux is computed with the lower particle
-index as the left state, so F_ji = -F_ij holds bitwise and mass and momentum are conserved to the
+tangential velocity taken upwind of the mass flux.  rho_E in the mass flux is the donor (upwind)
+state's density, and it is zero where either side is at the cut-off (cavitated liquid holds void:
+the particles separate, no mass crosses), so a dilute particle is never drained below zero.
+Each pair flux is computed with the lower particle index as the left state, so F_ji = -F_ij holds bitwise and mass and momentum are conserved to the
 round-off of the sums.  Sums are gathered per particle (no float atomics): results do not depend on
 thread scheduling.
 
@@ -42,7 +44,7 @@ class SPHALE:
 
     def __init__(self, particles, eos, kernel, neighbors, riemann: str = "acoustic",
                  limiter: str = "van_albada", order: str = "muscl", smoothing: str = "volume",
-                 h_factor: float = 1.3, h_ratio: tuple[float, float] = (0.5, 1.5)):
+                 h_factor: float = 1.3, h_ratio: tuple[float, float] = (0.5, 1.5), cfl: float = 0.4):
         if riemann not in RIEMANN:
             raise KeyError(f"unknown Riemann solver {riemann!r}; choose one of {', '.join(RIEMANN)}")
         if limiter not in LIMITERS:
@@ -58,6 +60,7 @@ class SPHALE:
         self.adapt_h = smoothing == "volume"
         self.h_factor = float(h_factor)
         self.h_min, self.h_max = float(h_ratio[0]), float(h_ratio[1])
+        self.cfl_ref = float(cfl)  # the caller multiplies stable_dt() by it
         self.dim = particles.dim
         self.chunk = (particles.n + NCHUNK - 1) // NCHUNK
         self.chunk_dt = ti.field(float, shape=NCHUNK)
@@ -158,7 +161,11 @@ class SPHALE:
                 s = 0.5 * (ps.u_t[a] + ps.u_t[b]).dot(e)
                 star = self.riemann(eos, rho_l, un_l, p_l, c_l, rho_r, un_r, p_r, c_r)
                 st = sample(star, s, rho_l, un_l, p_l, rho_r, un_r, p_r)
-                mf = st[0] * (st[1] - s)
+                # mass flux with the donor (upwind) density: a particle never gives away more than it
+                # holds per unit volume (positivity of rho in cavitated, dilute regions)
+                mf = (st[1] - s) * (rho_l if st[1] >= s else rho_r)
+                if ti.min(p_l, p_r) <= eos.p_floor:
+                    mf = 0.0  # a cavitated side holds void: no mass crosses, the particles only separate
                 ut = u_r - un_r * e
                 if mf >= 0.0:
                     ut = u_l - un_l * e
@@ -200,11 +207,20 @@ class SPHALE:
                     bad = i
                 if ok:
                     best = ti.min(best, ps.h[i] / v)
+                    # and no particle may lose more than a quarter of its volume or mass in a step
+                    # (rates of the last step; CFL number applied by the caller)
+                    best = ti.min(best, 0.25 / self.cfl_ref * ps.w[i] / (ti.abs(ps.dw[i]) + 1e-30 * ps.w[i]))
+                    best = ti.min(best, 0.25 / self.cfl_ref * ps.m[i] / (ti.abs(ps.dm[i]) + 1e-30 * ps.m[i]))
             self.chunk_dt[ch] = best
             self.chunk_bad[ch] = bad
 
     def stable_dt(self) -> tuple[float, int]:
-        """(min over particles of h / (c + |u|) [s], index of an invalid particle or -1)."""
+        """(min over particles of h / (c + |u|) [s], index of an invalid particle or -1).
+
+        Also limited so that, at the caller's CFL number, no particle changes its volume or mass by
+        more than a quarter in one step (rates of the last step): cavitated liquid has a tiny sound
+        speed, so the acoustic CFL alone does not bound its volume change.
+        """
         self._chunk_dt()
         dts = self.chunk_dt.to_numpy()
         bad = self.chunk_bad.to_numpy()

@@ -62,7 +62,8 @@ class Simulation:
         self.nl = NeighborList(dim, n, width)
         self.kernel = kernels.make(sch["kernel"], dim)
         self.scheme = SPHALE(self.ps, self.eos, self.kernel, self.nl, sch["riemann"], sch["limiter"],
-                             sch["order"], sch["smoothing"], sch["h_factor"], (sch["h_min_ratio"], sch["h_max_ratio"]))
+                             sch["order"], sch["smoothing"], sch["h_factor"], (sch["h_min_ratio"], sch["h_max_ratio"]),
+                             cfg["time"]["cfl"])
         self.scheme.primitives()
         self.t = 0.0
         self.steps = 0

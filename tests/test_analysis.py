@@ -164,3 +164,27 @@ def test_l1_error_and_order():
     assert a.observed_order(ns, 3.0 * ns**-2.0) == pytest.approx(2.0)
     assert a.observed_order(ns, 0.7 * ns**-1.0 * (1 + 0.01 * np.array([1, -1, 1, -1]))) == pytest.approx(1.0, abs=0.02)
     assert a.observed_order(ns, 1e-3 * ns**0.5) == pytest.approx(-0.5)  # diverging: negative
+
+
+def test_cavitation_inside_counts_and_surface_does_not():
+    from laserdrop.analysis import cavitation
+    from laserdrop.geometry import lattice_sphere
+
+    g = lattice_sphere(10e-6, 1e-6)
+    rho_l = 7000.0
+    mass = g.volumes * rho_l
+    vol = g.volumes.copy()
+    r = np.linalg.norm(g.positions - np.array([0.0, 0.0, -2e-6]), axis=1)
+    hole = r < 3e-6
+    vol[hole] *= 1.5  # stretched below the cut-off: half a particle volume of void each
+    surface = g.layer == 0
+    vol[surface] *= 2.0  # stretched surface (ablating shell): not a cavity
+    rep = cavitation(g.positions, vol, mass, rho_l, link=2.6e-6)
+    assert rep.count == 1
+    assert rep.volume == pytest.approx(0.5 * g.volumes[hole].sum(), rel=1e-9)
+    assert np.allclose(rep.centroids[0], [0.0, 0.0, -2e-6], atol=0.3e-6)
+    two = hole | (np.linalg.norm(g.positions - np.array([0.0, 0.0, 5e-6]), axis=1) < 2e-6)
+    vol2 = g.volumes.copy()
+    vol2[two] *= 1.5
+    assert cavitation(g.positions, vol2, mass, rho_l, link=1.5e-6).count == 2
+    assert cavitation(g.positions, g.volumes, mass, rho_l, link=2.6e-6).count == 0

@@ -57,7 +57,7 @@ register_section("render", {
 })
 
 TIMELINE_COLUMNS = ["time", "p_max", "p_max_x", "p_max_y", "p_max_z", "p_center", "cavity_volume",
-                    "cavity_count", "cavity_centroids", "void_volume", "void_count", "mass", "momentum_x",
+                    "cavity_count", "cavity_centroids", "mass", "momentum_x",
                     "momentum_y", "momentum_z", "kinetic_energy", "v_max", "rho_min", "rho_max"]
 
 
@@ -118,29 +118,22 @@ class Droplet(Scene):
         hi = np.percentile(x, 99.5, axis=0) + 4 * self.initial_spacing
         return np.all((x >= lo) & (x <= hi), axis=1)
 
-    def _cavities(self, fields) -> tuple[analysis.CavityReport | None, analysis.CavityReport | None]:
-        """(cavity, void).
+    def _cavities(self, fields) -> analysis.CavityReport | None:
+        """Cavitated liquid inside the body (``analysis.cavitation``).
 
-        cavity: the void held by particles inside the body whose density fell below rho(p_cut), the
-        liquid density at the cut-off (``analysis.cavitation``: in this model the liquid cannot carry
-        more tension, so it tears and the excess volume w - m / rho(p_cut) is vapour/void).
-        void: empty space enclosed by the particles' liquid volumes (``analysis.cavities``, voxels
-        closed by two spacings); it also counts gaps between the ablating shell and the droplet.
+        In this model the liquid cannot carry tension below p_cut: where it is pulled further it
+        tears, its density falls below rho(p_cut) and the excess volume w - m / rho(p_cut) of each
+        such particle is void.  Cavities are connected groups of such particles at least two
+        spacings inside the free surface (the ablating, stretched shell does not count).
         """
         x = fields["x"]
         inside = self._bounds(x)
         rho_l = float(self.eos.density_np(max(self.eos.p_cut, -0.999 * self.eos.B)))
         try:
-            cav = analysis.cavitation(x[inside], fields["volume"][inside], fields["mass"][inside], rho_l,
-                                      link=2.0 * float(np.median(fields["h"])))
+            return analysis.cavitation(x[inside], fields["volume"][inside], fields["mass"][inside], rho_l,
+                                       link=2.0 * float(np.median(fields["h"])))
         except ValueError:
-            cav = None
-        try:  # voxel = half a spacing; closing by 4 voxels = 2 spacings bridges pinholes in the shell
-            void = analysis.cavities(x[inside], fields["mass"][inside] / rho_l, voxel=0.5 * self.initial_spacing,
-                                     closing=4)
-        except ValueError:
-            void = None
-        return cav, void
+            return None
 
     def _probe(self, fields, points):
         return analysis.line_probe(points, fields["x"], fields["volume"], fields["h"],
@@ -156,12 +149,11 @@ class Droplet(Scene):
         cons = analysis.conservation(fields["mass"], fields["velocity"])
         centre = self._probe(fields, np.zeros((1, 3)))["pressure"][0]
         every = self.cfg["droplet"]["cavity_every"]
-        cav, void = self._cavities(fields) if every and index % every == 0 else (None, None)
+        cav = self._cavities(fields) if every and index % every == 0 else None
         row = {"time": t, "p_max": float(p[k]), "p_max_x": float(fields["x"][k, 0]),
                "p_max_y": float(fields["x"][k, 1]), "p_max_z": float(fields["x"][k, 2]), "p_center": float(centre),
                "cavity_volume": cav.volume if cav else float("nan"), "cavity_count": cav.count if cav else -1,
                "cavity_centroids": ";".join("{:.3e} {:.3e} {:.3e}".format(*c) for c in cav.centroids) if cav else "",
-               "void_volume": void.volume if void else float("nan"), "void_count": void.count if void else -1,
                "mass": float(cons["mass"]), "momentum_x": float(cons["momentum"][0]),
                "momentum_y": float(cons["momentum"][1]), "momentum_z": float(cons["momentum"][2]),
                "kinetic_energy": float(cons["kinetic_energy"]), "v_max": float(speed.max()),

@@ -12,9 +12,9 @@ Riemann problem along n: mass rho_E (u_E - u0).n, momentum rho_E u_E (u_E - u0).
 tangential velocity taken upwind of the mass flux.  rho_E in the mass flux is the donor (upwind)
 state's density, and it is zero where either side is at the cut-off (cavitated liquid holds void:
 the particles separate, no mass crosses), so a dilute particle is never drained below zero.
-Each pair flux is computed with the lower particle index as the left state, so F_ji = -F_ij holds bitwise and mass and momentum are conserved to the
-round-off of the sums.  Sums are gathered per particle (no float atomics): results do not depend on
-thread scheduling.
+Each pair flux is computed with the lower particle index as the left state, so F_ji = -F_ij holds
+bitwise and mass and momentum are conserved to the round-off of the sums.  Sums are gathered per
+particle (no float atomics): results do not depend on thread scheduling.
 
 Orders: ``godunov`` (piecewise-constant states) and ``muscl`` (MUSCL-Hancock, Toro ch. 14 adapted
 to particles): kernel-gradient-corrected gradients of pressure and velocity, half-step predictor

@@ -77,7 +77,7 @@ class Droplet(Scene):
     sections = ("droplet", "laser", "render")
     defaults = {"dim": 3, "time": {"end": 70e-9, "cfl": 0.3},
                 "output": {"times": [t * 1e-9 for t in PAPER_FRAMES_NS]},
-                "render": {"p_range": [-0.05e9, 20e9], "v_range": [0.0, 1500.0]}}
+                "render": {"p_range": [-0.05e9, 20e9], "v_range": [0.0, 1500.0], "rho_range": [3000.0, 9000.0]}}
     doc = "50 um tin droplet, laser pressure on the upper outer layer (paper sections 2-3)"
 
     @classmethod

@@ -130,7 +130,8 @@ def shock_tube_convergence(out: Path, quick: bool = False) -> dict[str, Any]:
     md = ["| order | particles | L1 density | L1 velocity | L1 pressure | steps | wall [s] | particle-steps/s |",
           "|---|---|---|---|---|---|---|---|"]
     md += [f"| {r['order']} | {r['particles']} | {r['l1_density']:.3e} | {r['l1_velocity']:.3e} | "
-           f"{r['l1_pressure']:.3e} | {r['steps']} | {r['wall_s']:.2f} | {r['particle_steps_per_s']:.3g} |" for r in rows]
+           f"{r['l1_pressure']:.3e} | {r['steps']} | {r['wall_s']:.2f} | {r['particle_steps_per_s']:.3g} |"
+           for r in rows]
     md += ["", f"observed order (L1 density): muscl {orders['muscl']:.2f}, godunov {orders['godunov']:.2f}",
            f"backend: {b.describe()}", "", "hard cases:", "```", json.dumps(hard, indent=2), "```",
            "", "conservation drift (relative):", "```", json.dumps(drift, indent=2), "```"]

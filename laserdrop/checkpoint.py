@@ -9,7 +9,8 @@ A checkpoint is one ``.npz`` file in ``<run dir>/checkpoints/``, named after its
   conservation totals at t = 0, wall time used so far, the resolved scene, arch, precision, threads
   and the laserdrop version;
 * ``scene`` (pickle of plain Python data only: lists, dicts, numbers, strings, booleans, None): the
-  per-frame state the scene object keeps (e.g. the droplet's timeline rows), restored into it.
+  public attributes of the scene object holding such data (e.g. the droplet's timeline rows, image
+  lists, probe flag), restored into it; private ``_name`` attributes (renderer caches) are not kept.
 
 :func:`compatible` refuses a resume whose scene, arch or precision differ from the checkpoint's.
 """
@@ -89,7 +90,7 @@ def _plain(v: Any, depth: int = 0) -> bool:
 
 def scene_state(scene) -> dict[str, Any]:
     """The scene object's attributes that are plain Python data (per-frame rows, flags, image lists)."""
-    return {k: v for k, v in vars(scene).items() if k not in _SCENE_SKIP and _plain(v)}
+    return {k: v for k, v in vars(scene).items() if k not in _SCENE_SKIP and not k.startswith("_") and _plain(v)}
 
 
 class _PlainUnpickler(pickle.Unpickler):

@@ -1,29 +1,51 @@
 """Command line: ``laserdrop run|validate|bench|render|scenes``.
 
-User errors (bad scene keys, missing files, unavailable backends, existing output) print one line
-``laserdrop: error: ...`` and exit with code 2; ``--debug`` shows the traceback instead.
+User errors (bad scene keys, missing files, unavailable backends, existing output, a watchdog stop)
+print one line ``laserdrop: error: ...`` and exit with code 2; ``--debug`` shows the traceback instead.
+A run stopped by Ctrl-C (SIGINT) or SIGTERM writes a checkpoint, prints how to resume and exits with
+130 / 143.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import shlex
 import sys
 from pathlib import Path
 
-from .errors import LaserdropError
+from .errors import BackendError, ConfigError, LaserdropError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit code 2) instead of usage + error."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _threads(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--threads={text!r} is not allowed; expected a positive integer")
+    return n
 
 
 def _backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arch", default="cpu", choices=("cpu", "vulkan", "cuda"),
                    help="Taichi backend (no silent fallback; default cpu)")
     p.add_argument("--precision", default="f64", choices=("f32", "f64"), help="float precision (default f64)")
-    p.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    p.add_argument("--threads", type=_threads, default=None,
+                   help="CPU threads (default: all cores); --threads 1 makes runs bitwise reproducible")
     p.add_argument("--debug", action="store_true", help="show tracebacks; Taichi bounds checks on cpu")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="laserdrop", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="cmd", required=True)
+    ap = _Parser(prog="laserdrop", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a scene file")
     r.add_argument("scene", help="scene file (TOML), e.g. scenes/shock_tube.toml")
@@ -31,6 +53,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key (TOML value), e.g. --set eos.p_cut=-1e8")
     r.add_argument("--overwrite", action="store_true", help="replace an existing run directory")
+    r.add_argument("--resume", action="store_true",
+                   help="continue the run in --out from its last checkpoint (frames written are kept)")
+    r.add_argument("--no-render", action="store_true", help="no images (= --set output.render=false)")
+    r.add_argument("--live", action="store_true",
+                   help="keep <run dir>/live.png updated after every frame (= --set render.live=true; "
+                        "scenes with a [render] section)")
     r.add_argument("--quiet", action="store_true", help="no progress output")
     _backend_args(r)
 
@@ -55,17 +83,76 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def cmd_run(a) -> int:
-    from . import backend, config
-    from .runner import prepare_run_dir, run
+def _init_backend(a):
+    from . import backend
 
-    cfg = config.load(a.scene, a.overrides)
+    if a.threads is not None and a.arch != "cpu":
+        raise BackendError(f"--threads={a.threads} is not allowed with --arch {a.arch}; it sets the number of "
+                           "CPU threads (--arch cpu)")
+    return backend.init(a.arch, a.precision, threads=a.threads, debug=a.debug)
+
+
+def _run_config(a) -> dict:
+    """The resolved scene of ``laserdrop run``: file, --set, --no-render, --live."""
+    from . import config
+
+    overrides = list(a.overrides)
+    if a.no_render:
+        overrides.append("output.render=false")
+    cfg = config.load(a.scene, overrides)
+    if a.live:
+        if "render" not in cfg:
+            from .scenes import SCENES
+
+            have = [n for n, c in SCENES.items() if "render" in c.sections]
+            raise ConfigError(f"--live is not allowed for scene {cfg['scene']!r}: it has no [render] section "
+                              f"(live images come from: {', '.join(have) or 'no scene'})")
+        if not cfg["output"]["render"]:
+            raise ConfigError("--live is not allowed with output.render = false (or --no-render): "
+                              "live.png is the latest rendered frame")
+        cfg["render"]["live"] = True
+    return cfg
+
+
+def _resume_command(a, out: Path) -> str:
+    parts = ["laserdrop", "run", a.scene, "--out", str(out), "--resume"]
+    for item in a.overrides:
+        parts += ["--set", item]
+    parts += ["--no-render"] * a.no_render + ["--live"] * a.live
+    if a.arch != "cpu":
+        parts += ["--arch", a.arch]
+    if a.precision != "f64":
+        parts += ["--precision", a.precision]
+    if a.threads is not None:
+        parts += ["--threads", str(a.threads)]
+    return shlex.join(parts)
+
+
+def cmd_run(a) -> int:
+    from .runner import Interrupted, prepare_run_dir, run
+
+    cfg = _run_config(a)
     out = Path(a.out) if a.out else Path(cfg["output"]["dir"]) / Path(a.scene).stem
-    prepare_run_dir(out, a.overwrite)  # before any computation
-    b = backend.init(a.arch, a.precision, threads=a.threads, debug=a.debug)
+    prepare_run_dir(out, a.overwrite, a.resume)  # before any computation
+    b = _init_backend(a)
     if not a.quiet:
-        print(f"laserdrop: {cfg['scene']} on {b.describe()} -> {out}", file=sys.stderr)
-    summary = run(cfg, out, overwrite=a.overwrite, quiet=a.quiet, command=" ".join(sys.argv))
+        what = "resuming" if a.resume else "running"
+        print(f"laserdrop: {what} {cfg['scene']} on {b.describe()} -> {out}", file=sys.stderr)
+    try:
+        summary = run(cfg, out, overwrite=a.overwrite, quiet=a.quiet, resume=a.resume,
+                      command=shlex.join(["laserdrop", *a.argv]))
+    except Interrupted as exc:
+        if a.debug:
+            raise
+        if not exc.started:
+            print(f"laserdrop: {exc}", file=sys.stderr)
+        elif exc.t is None:
+            print(f"laserdrop: interrupted again: stopped without a new checkpoint; resume from the last one "
+                  f"(if any) with: {_resume_command(a, out)}", file=sys.stderr)
+        else:
+            print(f"laserdrop: interrupted at t={exc.t:.6g} s, step {exc.steps}; resume with: "
+                  f"{_resume_command(a, out)}", file=sys.stderr)
+        return exc.exit_code
     print(f"laserdrop: done: {summary['particles']} particles, {summary['steps']} steps, "
           f"t = {summary['sim_time']:.4g} s in {summary['wall_time']:.1f} s wall "
           f"({summary['particle_steps_per_second']:.3g} particle-steps/s); {out}/summary.json")
@@ -95,19 +182,17 @@ def cmd_scenes(a) -> int:
 
 
 def cmd_validate(a) -> int:
-    from . import backend
     from .validate import shock_tube_convergence
 
-    backend.init(a.arch, a.precision, threads=a.threads, debug=a.debug)
+    _init_backend(a)
     shock_tube_convergence(Path(a.out), quick=a.quick)
     return 0
 
 
 def cmd_bench(a) -> int:
-    from . import backend
     from .bench import run_bench
 
-    backend.init(a.arch, a.precision, threads=a.threads, debug=a.debug)
+    _init_backend(a)
     run_bench(Path(a.out), steps=a.steps)
     return 0
 
@@ -124,8 +209,14 @@ def cmd_render(a) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")  # versions go to run.log instead
+    argv = list(sys.argv[1:] if argv is None else argv)
     ap = build_parser()
-    a = ap.parse_args(argv)
+    try:
+        a = ap.parse_args(argv)
+    except SystemExit as exc:  # --help, or a one-line usage error (exit 2)
+        return int(exc.code or 0)
+    a.argv = argv
     debug = getattr(a, "debug", False)
     try:
         return {"run": cmd_run, "scenes": cmd_scenes, "validate": cmd_validate, "bench": cmd_bench,
@@ -134,6 +225,12 @@ def main(argv: list[str] | None = None) -> int:
         if debug:
             raise
         print(f"laserdrop: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # disk full, permissions changed during the run, ...
+        if debug or exc.errno is None:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"laserdrop: error: {where}{exc.strerror}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("laserdrop: interrupted", file=sys.stderr)

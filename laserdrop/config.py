@@ -166,7 +166,9 @@ def _fmt(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
-        s = f"{v:.10g}"
+        s = f"{v:.6g}"
+        if s not in ("nan", "inf", "-inf") and float(s) != v:
+            s = repr(v)
         return s if any(c in s for c in ".einf") else s + ".0"
     if isinstance(v, str):
         return repr(v)
@@ -176,10 +178,14 @@ def _fmt(v: Any) -> str:
         text = "[" + ", ".join(_fmt(x) for x in v[:6]) + (", ...]" if len(v) > 6 else "]")
     elif isinstance(v, dict):
         items = list(v.items())
-        text = "{" + ", ".join(f"{k} = {_fmt(x)}" for k, x in items[:6]) + (", ...}" if len(items) > 6 else "}")
+        text = "{" + ", ".join(f"{_key(k)} = {_fmt(x)}" for k, x in items[:6]) + (", ...}" if len(items) > 6 else "}")
     else:  # TOML dates and times
         text = str(v)
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _key(k: Any) -> str:
+    return k if isinstance(k, str) and re.fullmatch(r"[A-Za-z0-9_-]+", k) else repr(k)
 
 
 _TYPE_NAMES = {float: "number", int: "integer", bool: "boolean (true or false)", str: "string",
@@ -258,7 +264,11 @@ def _merge(schema: dict[str, Any], base: dict[str, Any], over: dict[str, Any], p
             base.setdefault(k, {})
             _merge(spec, base[k], v, path + ".")
         else:
-            base[k] = _check(path, spec, v)
+            val = _check(path, spec, v)
+            if val is None:  # an optional key set to None is absent (TOML has no null)
+                base.pop(k, None)
+            else:
+                base[k] = val
 
 
 _AT_LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
@@ -294,10 +304,10 @@ def load_file(path: str | Path) -> dict[str, Any]:
         hint = ""
         presets = Path(__file__).resolve().parent.parent / "scenes"
         if presets.is_dir():
-            names = [f.name for f in sorted(presets.glob("*.toml"))]
-            close = difflib.get_close_matches(p.name, names, n=1)
-            hint = f" (did you mean {str(presets / close[0])!r}?)" if close else \
-                f" (preset scenes: {', '.join(names)} in {presets})" if names else ""
+            stems = [f.stem for f in sorted(presets.glob("*.toml"))]
+            close = difflib.get_close_matches(p.stem, stems, n=1)
+            hint = f" (did you mean {str(presets / close[0]) + '.toml'!r}?)" if close else \
+                f" (preset scenes in {str(presets)!r}: {', '.join(s + '.toml' for s in stems)})" if stems else ""
         raise ConfigError(f"scene file {str(p)!r} does not exist{hint}")
     try:
         data = p.read_bytes()

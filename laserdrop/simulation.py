@@ -135,12 +135,12 @@ class Simulation:
             self.pairs += self._pairs_per_step
             self.t = t_end if t_end - self.t - dt <= 0 else self.t + dt
             self.step_wall += time.perf_counter() - t0
-            if self.steps >= max_steps:
-                raise PhysicsError(f"time.max_steps={max_steps} reached at t={self.t:.6g} s")
             if self.progress is not None:
                 self.progress.update(self.t, self.steps)
             if self.on_step is not None:
                 self.on_step(self)
+            if self.steps >= max_steps:
+                raise PhysicsError(f"time.max_steps={max_steps} reached at step {self.steps}, t={self.t:.6g} s")
         backend.sync()
 
     def fields(self) -> dict[str, np.ndarray]:

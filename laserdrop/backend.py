@@ -7,7 +7,6 @@ double precision on the chosen device (a probe kernel), so a backend without f64
 """
 
 
-import os
 from dataclasses import dataclass
 
 from .errors import BackendError
@@ -61,12 +60,11 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
             want.arch, want.precision, want.threads):
         return _current
 
-    if quiet:
-        os.environ.setdefault("TI_LOG_LEVEL", "warn")
     import taichi as ti
     from taichi.lang import impl
 
     if _current is not None:
+        _current = None  # a failed start below must not leave the old backend marked as running
         ti.reset()
     kwargs = dict(arch={"cpu": ti.cpu, "vulkan": ti.vulkan, "cuda": ti.cuda}[arch],
                   default_fp={"f32": ti.f32, "f64": ti.f64}[precision],

@@ -78,7 +78,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     re = sub.add_parser("render", help="re-render images and animations of a finished run")
     re.add_argument("run_dir")
-    re.add_argument("--field", default="pressure", help="scalar for the 2D/3D views")
+    re.add_argument("--field", default="density", help="scalar colouring the 3D / 2D views (density, pressure, "
+                    "volume, ...; default density as in the paper's Fig 3)")
+    re.add_argument("--slab", type=float, nargs=2, metavar=("XMIN", "XMAX"), help="slice x range [m]")
+    re.add_argument("--p-range", type=float, nargs=2, metavar=("LO", "HI"), help="pressure colour range [Pa]")
+    re.add_argument("--v-range", type=float, nargs=2, metavar=("LO", "HI"), help="velocity colour range [m/s]")
+    re.add_argument("--rho-range", type=float, nargs=2, metavar=("LO", "HI"),
+                    help="colour range of the 3D / 2D view field")
+    re.add_argument("--views", default="slice,view3d", help="comma-separated: slice, view3d")
     re.add_argument("--no-animations", action="store_true")
     return ap
 
@@ -203,7 +210,17 @@ def cmd_render(a) -> int:
     rd = Path(a.run_dir)
     if not (rd / "particles.pvd").is_file():
         raise LaserdropError(f"{str(rd)!r} is not a run directory (no particles.pvd)")
-    for p in render_run(rd, field=a.field, animations=not a.no_animations):
+    for name, rng in (("--slab", a.slab), ("--p-range", a.p_range), ("--v-range", a.v_range),
+                      ("--rho-range", a.rho_range)):
+        if rng is not None and not rng[0] < rng[1]:
+            raise LaserdropError(f"{name} {rng[0]:g} {rng[1]:g} is not allowed; the first value must be the smaller")
+    views = tuple(v.strip() for v in a.views.split(",") if v.strip())
+    bad = [v for v in views if v not in ("slice", "view3d")]
+    if bad or not views:
+        raise LaserdropError(f"--views={a.views!r} is not allowed; choose from slice, view3d (comma-separated)")
+    tup = lambda r: tuple(r) if r is not None else None  # noqa: E731
+    for p in render_run(rd, field=a.field, slab=tup(a.slab), p_range=tup(a.p_range), v_range=tup(a.v_range),
+                        rho_range=tup(a.rho_range), views=views, animations=not a.no_animations):
         print(p)
     return 0
 

@@ -79,6 +79,9 @@ class Droplet(Scene):
                 "output": {"times": [t * 1e-9 for t in PAPER_FRAMES_NS]},
                 "render": {"p_range": [-0.05e9, 20e9], "v_range": [0.0, 1500.0], "rho_range": [3000.0, 9000.0]}}
     doc = "50 um tin droplet, laser pressure on the upper outer layer (paper sections 2-3)"
+    notes = ["the paper quotes B = 4.36 GPa and a laser-layer density of 12530 kg/m^3; rho0 c0^2 / n = 4.084 GPa "
+             "and the Tait density at 1.25e11 Pa is 11833 kg/m^3 (11728 with 4.36 GPa): B is derived unless "
+             "eos.B is set (README)"]
 
     @classmethod
     def check(cls, cfg):

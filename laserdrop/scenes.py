@@ -72,6 +72,14 @@ class ShockTube(Scene):
     def check(cls, cfg):
         if cfg["dim"] != 1:
             raise ConfigError(f"dim={cfg['dim']} is not allowed for scene 'shock_tube'; it is 1D (dim = 1)")
+        from .eos import Tait
+
+        eos = Tait.from_config(cfg["eos"])
+        for side in ("left", "right"):
+            p = cfg["tube"][side]["pressure"]
+            if p <= -eos.B:
+                raise ConfigError(f"tube.{side}.pressure={p:g} is not allowed; it must be > -B = {-eos.B:g} Pa "
+                                  "(no liquid state at or below -B)")
 
     def states(self):
         from .exact import states_from_pressure
@@ -116,6 +124,9 @@ class ShockTube(Scene):
         mask = self.region(x, t, h)
         rho_e, u_e, p_e = self.exact(x, t)
         ok = mask & np.isfinite(rho_e) & (rho_e > 0)
+        if not ok.any():  # the free-end waves have reached every particle: nothing left to compare
+            return {"l1_density": float("nan"), "l1_velocity_rel_max": float("nan"),
+                    "l1_pressure_rel_jump": float("nan"), "compared_particles": 0, "compared_range": [0.0, 0.0]}
         rho, u, p = fields["density"], fields["velocity"][:, 0], fields["pressure"]
 
         def rel(v, e, scale):
@@ -125,8 +136,7 @@ class ShockTube(Scene):
         return {"l1_density": rel(rho, rho_e, np.abs(rho_e[ok]).sum()),
                 "l1_velocity_rel_max": rel(u, u_e, np.abs(u_e[ok]).max() * ok.sum() + 1e-300),
                 "l1_pressure_rel_jump": rel(p, p_e, jump_p * ok.sum()),
-                "compared_particles": int(ok.sum()), "compared_range": [float(x[ok].min()), float(x[ok].max())]
-                if ok.any() else [0.0, 0.0]}
+                "compared_particles": int(ok.sum()), "compared_range": [float(x[ok].min()), float(x[ok].max())]}
 
     def frame(self, sim, index, t, fields, run_dir):
         if not self.cfg["output"]["render"]:
@@ -145,12 +155,12 @@ class ShockTube(Scene):
         return {}
 
     def finish(self, sim, fields, run_dir):
-        import shutil
+        from .vtk_io import atomic_copy
 
         out = self.errors(fields, sim.t)
         last = sorted(run_dir.glob("profile_*.png"))
         if last:
-            shutil.copyfile(last[-1], run_dir / "profile.png")
+            atomic_copy(last[-1], run_dir / "profile.png")
         return {"errors": out}
 
 

@@ -364,3 +364,19 @@ def test_frame_times(tmp_path):
     print(f"slice {min(ts):.3f} s/frame, view3d {min(tv):.3f} s/frame ({len(pos)} particles)")
     assert min(ts) < 0.9, ts
     assert min(tv) < 3.0, tv
+
+
+def test_render_command_options(tmp_path, capsys):
+    from laserdrop.cli import main
+
+    pos, dx = lattice_sphere(3000)
+    make_run(tmp_path, pos, dx)
+    rc = main(["render", str(tmp_path), "--views", "view3d", "--rho-range", "7000", "8000", "--no-animations"])
+    assert rc == 0
+    printed = capsys.readouterr().out.split()
+    assert sorted(os.path.basename(p) for p in printed) == ["view3d_0000.png", "view3d_0005.png", "view3d_0010.png"]
+    assert main(["render", str(tmp_path), "--p-range", "5", "1"]) == 2
+    assert main(["render", str(tmp_path), "--views", "top"]) == 2
+    assert main(["render", str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and all(e.startswith("laserdrop: error:") for e in err)

@@ -32,10 +32,11 @@ def _star_density(eos, p_s, rho_l, p_l, c_l, rho_r, p_r, c_r):
 
 
 @ti.func
-def acoustic(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
+def _linearised(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r, beta):
+    """Acoustic star state with the pressure dissipation scaled by ``beta`` (1: full)."""
     z_l = rho_l * c_l
     z_r = rho_r * c_r
-    p_s = (z_r * p_l + z_l * p_r + z_l * z_r * (u_l - u_r)) / (z_l + z_r)
+    p_s = (z_r * p_l + z_l * p_r + beta * z_l * z_r * (u_l - u_r)) / (z_l + z_r)
     u_s = (z_l * u_l + z_r * u_r + p_l - p_r) / (z_l + z_r)
     p_s = ti.max(p_s, eos.p_floor)
     rho_s = _star_density(eos, p_s, rho_l, p_l, c_l, rho_r, p_r, c_r)
@@ -43,15 +44,14 @@ def acoustic(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
 
 
 @ti.func
+def acoustic(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
+    return _linearised(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r, 1.0)
+
+
+@ti.func
 def zhang(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
-    z_l = rho_l * c_l
-    z_r = rho_r * c_r
     beta = ti.min(3.0 * ti.max(u_l - u_r, 0.0) / (0.5 * (c_l + c_r)), 1.0)
-    p_s = (z_r * p_l + z_l * p_r + beta * z_l * z_r * (u_l - u_r)) / (z_l + z_r)
-    u_s = (z_l * u_l + z_r * u_r + p_l - p_r) / (z_l + z_r)
-    p_s = ti.max(p_s, eos.p_floor)
-    rho_s = _star_density(eos, p_s, rho_l, p_l, c_l, rho_r, p_r, c_r)
-    return ti.Vector([rho_s, u_s, p_s, ti.min(u_l - c_l, u_s - c_l), ti.max(u_r + c_r, u_s + c_r)])
+    return _linearised(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r, beta)
 
 
 @ti.func

@@ -55,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true", help="replace an existing run directory")
     r.add_argument("--resume", action="store_true",
                    help="continue the run in --out from its last checkpoint (frames written are kept)")
+    r.add_argument("--preset", default=None, metavar="NAME",
+                   help="droplet resolution preset: coarser (~25k), coarse (~66k), fine (~120k), finer (~220k) "
+                        "particles (= --set droplet.preset=NAME)")
     r.add_argument("--no-render", action="store_true", help="no images (= --set output.render=false)")
     r.add_argument("--live", action="store_true",
                    help="keep <run dir>/live.png updated after every frame (= --set render.live=true; "
@@ -106,6 +109,8 @@ def _run_config(a) -> dict:
     overrides = list(a.overrides)
     if a.no_render:
         overrides.append("output.render=false")
+    if a.preset is not None:
+        overrides.append(f"droplet.preset={a.preset!r}")
     cfg = config.load(a.scene, overrides)
     if a.live:
         if "render" not in cfg:
@@ -126,6 +131,7 @@ def _resume_command(a, out: Path) -> str:
     for item in a.overrides:
         parts += ["--set", item]
     parts += ["--no-render"] * a.no_render + ["--live"] * a.live
+    parts += ["--preset", a.preset] if a.preset is not None else []
     if a.arch != "cpu":
         parts += ["--arch", a.arch]
     if a.precision != "f64":

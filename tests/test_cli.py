@@ -129,6 +129,10 @@ def test_no_render_and_live_flags_map_to_scene_keys():
     assert cfg["output"]["render"] is False
     cfg = cli._run_config(ap.parse_args(["run", DROPLET, "--live", "--set", "time.end=1e-9"]))
     assert cfg["render"]["live"] is True and cfg["output"]["render"] is True
+    cfg = cli._run_config(ap.parse_args(["run", DROPLET, "--preset", "fine"]))
+    assert cfg["droplet"]["preset"] == "fine"
+    with pytest.raises(ConfigError, match="did you mean 'fine'"):
+        cli._run_config(ap.parse_args(["run", DROPLET, "--preset", "fien"]))
     a = ap.parse_args(["run", SCENE, "--out", "d d", "--set", "eos.p_cut=-1e8", "--no-render", "--precision", "f32",
                        "--threads", "1"])
     assert cli._resume_command(a, Path("d d")) == (f"laserdrop run {SCENE} --out 'd d' --resume --set eos.p_cut=-1e8 "

@@ -168,6 +168,31 @@ class _Framed:
         """Pixel box (left, top, right, bottom) of the particle area in the image (after frame 1)."""
         return self._plot_box
 
+    def _framed_axes(self, margins_px: tuple[float, float, float, float], xlabel: str, ylabel: str):
+        """New figure with one equal-scale axes on the fixed extent [m], shown in um.
+
+        ``margins_px`` = (left, right, bottom, top) at 100 dpi; returns (figure, axes, rect).
+        """
+        assert self._extent is not None
+        W, H = self.size_px
+        s = self.dpi / 100.0
+        fig, self._canvas = _figure(self.size_px, self.dpi)
+        left_px, right_px, bottom_px, top_px = (m * s for m in margins_px)
+        amin, amax, bmin, bmax = self._extent
+        rect, self._px_per_m = _fit_box(
+            (amax - amin, bmax - bmin),
+            (left_px, bottom_px, W - left_px - right_px, H - bottom_px - top_px),
+            (W, H),
+        )
+        self._plot_box = _box_px(rect, self.size_px)
+        ax = fig.add_axes(rect)
+        ax.set_xlim(amin * 1e6, amax * 1e6)
+        ax.set_ylim(bmin * 1e6, bmax * 1e6)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        return fig, ax, rect
+
 
 def _extent_with_margin(a: np.ndarray, b: np.ndarray, margin: float) -> tuple[float, float, float, float]:
     """Bounding box of (a, b) with ``margin`` x the larger span added on every side."""
@@ -253,24 +278,10 @@ class SliceRenderer(_Framed):
         return self._extent
 
     def _build(self) -> None:
-        assert self._extent is not None
         W, H = self.size_px
         s = self.dpi / 100.0
-        fig, self._canvas = _figure(self.size_px, self.dpi)
-        left_px, right_px, bottom_px, top_px = 175 * s, 115 * s, 60 * s, 55 * s
+        fig, ax, rect = self._framed_axes((175, 115, 60, 55), r"y [$\mu$m]", r"z [$\mu$m]")
         ymin, ymax, zmin, zmax = self._extent
-        rect, self._px_per_m = _fit_box(
-            (ymax - ymin, zmax - zmin),
-            (left_px, bottom_px, W - left_px - right_px, H - bottom_px - top_px),
-            (W, H),
-        )
-        self._plot_box = _box_px(rect, self.size_px)
-        ax = fig.add_axes(rect)
-        ax.set_xlim(ymin * 1e6, ymax * 1e6)
-        ax.set_ylim(zmin * 1e6, zmax * 1e6)
-        ax.set_aspect("equal", adjustable="box")
-        ax.set_xlabel(r"y [$\mu$m]")
-        ax.set_ylabel(r"z [$\mu$m]")
         if ymin < 0 < ymax:
             ax.axvline(0.0, color="0.6", lw=0.6, zorder=0)
             xl, xr = 0.5 * (ymin + 0.0) * 1e6, 0.5 * (ymax + 0.0) * 1e6
@@ -786,24 +797,9 @@ class ParticlePlot2D(_Framed):
         return self._extent
 
     def _build(self) -> None:
-        assert self._extent is not None
         W, H = self.size_px
         s = self.dpi / 100.0
-        fig, self._canvas = _figure(self.size_px, self.dpi)
-        left_px, right_px, bottom_px, top_px = 85 * s, 125 * s, 60 * s, 50 * s
-        xmin, xmax, ymin, ymax = self._extent
-        rect, self._px_per_m = _fit_box(
-            (xmax - xmin, ymax - ymin),
-            (left_px, bottom_px, W - left_px - right_px, H - bottom_px - top_px),
-            (W, H),
-        )
-        self._plot_box = _box_px(rect, self.size_px)
-        ax = fig.add_axes(rect)
-        ax.set_xlim(xmin * 1e6, xmax * 1e6)
-        ax.set_ylim(ymin * 1e6, ymax * 1e6)
-        ax.set_aspect("equal", adjustable="box")
-        ax.set_xlabel(r"x [$\mu$m]")
-        ax.set_ylabel(r"y [$\mu$m]")
+        fig, ax, rect = self._framed_axes((85, 125, 60, 50), r"x [$\mu$m]", r"y [$\mu$m]")
         self._sc = ax.scatter([], [], c=[], cmap=self._cmap, marker="o", linewidths=0)
         self._sc.set_clim(0.0, 1.0)
         _colorbar(fig, [rect[0] + rect[2] + 14 * s / W, rect[1], 18 * s / W, rect[3]], self._sc, self._label)

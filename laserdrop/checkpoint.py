@@ -31,11 +31,12 @@ import numpy as np
 
 from . import __version__
 from .errors import BackendError, ConfigError, OutputError
+from .particles import STATE
 from .vtk_io import atomic_path
 
 FORMAT = 1
 FOLDER = "checkpoints"
-ARRAYS = ("x", "w", "m", "mom", "h", "h0")
+ARRAYS = STATE
 _NAME = re.compile(r"^checkpoint_(\d+)\.npz$")
 
 # Keys that may differ between a checkpoint and the resumed run (they do not change the physics).

@@ -13,6 +13,8 @@ import taichi as ti
 
 from .kernels import SUPPORT
 
+STATE = ("x", "w", "m", "mom", "h", "h0")  # the conserved per-particle arrays (everything else is derived)
+
 
 @ti.data_oriented
 class ParticleSet:
@@ -53,12 +55,12 @@ class ParticleSet:
         self.load_state({"x": x, "w": w, "m": m, "mom": m[:, None] * u, "h": hh, "h0": hh})
 
     def state(self) -> dict[str, np.ndarray]:
-        """Conserved state as float64 numpy arrays (for checkpoints)."""
-        return {k: getattr(self, k).to_numpy().astype(np.float64) for k in ("x", "w", "m", "mom", "h", "h0")}
+        """Conserved state (:data:`STATE`) in the fields' own dtype, so a checkpoint resumes bitwise."""
+        return {k: getattr(self, k).to_numpy() for k in STATE}
 
     def load_state(self, st: dict[str, np.ndarray]) -> None:
         """Restore what :meth:`state` returned."""
-        for k in ("x", "w", "m", "mom", "h", "h0"):
+        for k in STATE:
             getattr(self, k).from_numpy(self._np(st[k]))
         self.support.from_numpy(self._np(SUPPORT * np.asarray(st["h"])))
 

@@ -100,8 +100,7 @@ class Simulation:
     def state(self) -> dict[str, Any]:
         """Everything a checkpoint needs to continue bitwise: the conserved particle arrays in the
         fields' own dtype, time, step and pair counters."""
-        arrays = {k: getattr(self.ps, k).to_numpy() for k in ("x", "w", "m", "mom", "h", "h0")}
-        return {"arrays": arrays, "t": self.t, "steps": self.steps, "pairs": self.pairs,
+        return {"arrays": self.ps.state(), "t": self.t, "steps": self.steps, "pairs": self.pairs,
                 "pairs_per_step": self._pairs_per_step, "step_wall": self.step_wall}
 
     def load_state(self, st: dict[str, Any]) -> None:

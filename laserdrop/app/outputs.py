@@ -16,6 +16,7 @@ Checkpoints are the run's own business (:mod:`laserdrop.app.runner`).
 from __future__ import annotations
 
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -158,10 +159,26 @@ class Images(Output):
         from ..viz.views import make_renderers
 
         self.renderers = make_renderers(run.sim.scene.views(run.sim.initial.spacing))
+        self._drop_views_without_opengl()
         for name, r in self.renderers.items():
             self.images.setdefault(name, [])
             if name in self.saved:
                 r.load_state(self.saved[name])
+
+    def _drop_views_without_opengl(self) -> None:
+        """Leave the 3D views out, with a warning (stderr and run.log), where there is no OpenGL."""
+        gl = [name for name, r in self.renderers.items() if getattr(r, "needs_opengl", False)]
+        if not gl:
+            return
+        from ..viz.scene3d import opengl_problem
+
+        why = opengl_problem()
+        if why:
+            for name in gl:
+                self.renderers.pop(name).close()
+            warnings.warn(f"no off-screen OpenGL here ({why}): the views {', '.join(gl)} are left out; "
+                          "install Mesa EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1) to get them, "
+                          "or set render.view3d = false and render.cavity3d = false", RuntimeWarning, stacklevel=2)
 
     def frame(self, run, index, t, fields):
         t0 = time.perf_counter()

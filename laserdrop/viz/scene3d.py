@@ -15,6 +15,7 @@ is drawn once by matplotlib and only the time label is redrawn per frame (blitti
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Callable, Sequence
 
@@ -38,6 +39,20 @@ def pyvista():
 
     pv.OFF_SCREEN = True
     return pv
+
+
+@functools.cache
+def opengl_problem() -> str | None:
+    """Why off-screen OpenGL (the 3D views) does not work on this machine, or None when it does."""
+    try:
+        p = pyvista().Plotter(off_screen=True, window_size=(16, 16))
+        try:
+            ok = bool(p.render_window.SupportsOpenGL())
+        finally:
+            p.close()
+    except Exception as exc:  # a missing libGL / libEGL shows up as ImportError or OSError
+        return f"{type(exc).__name__}: {exc}"
+    return None if ok else "VTK found no OpenGL context"
 
 
 def lookup_table(cmap: str, n: int = 256):
@@ -114,6 +129,8 @@ class PyVistaView(Framed):
     centre (overrides ``bounds``); ``size_px``; ``dpi`` (font scale); ``margin`` around the framing.
     Attribute ``fxaa`` (True): FXAA anti-aliasing (MSAA is off: it costs llvmpipe 4x the time).
     """
+
+    needs_opengl = True  # a run leaves the view out, with a warning, where :func:`opengl_problem` says why
 
     def __init__(self, field: str, value_range: Sequence[float] | None, cmap: str | None, elevation: float,
                  azimuth: float, center: Sequence[float], bounds: Sequence[float] | None,

@@ -113,3 +113,19 @@ def test_droplet_run_writes_timeline_probe_and_frames(tmp_path):
     s = json.loads((d / "summary.json").read_text())
     assert s["particles"] == summary["particles"] and s["mass_drift_rel"] < 1e-13
     assert s["laser_particles"] > 0
+
+
+def test_without_opengl_the_run_leaves_the_3d_views_out_with_a_warning(tmp_path, monkeypatch):
+    from laserdrop.app.runner import run
+    from laserdrop.viz import scene3d
+
+    monkeypatch.setattr(scene3d, "opengl_problem", lambda: "no libEGL (test)")
+    use_backend("cpu", "f64")
+    cfg = scenes.resolve({"scene": "droplet"}, [*SMALL[:2], "time.end=1e-9", "output.frames=1",
+                                                "output.vtu=false", "render.animations=false"])
+    with pytest.warns(RuntimeWarning, match="view3d, cavity3d are left out"):
+        run(cfg, tmp_path / "run", quiet=True)
+    d = tmp_path / "run"
+    assert (d / "slice_0001.png").is_file() and (d / "summary.json").is_file()
+    assert not list(d.glob("view3d_*.png")) and not list(d.glob("cavity3d_*.png"))
+    assert "no libEGL (test)" in (d / "run.log").read_text()

@@ -138,12 +138,15 @@ class Implosion(Scene):
                 "l1_density": rel(fields["density"], rho_e[ok]), "l1_velocity": rel(rad["u_r"], u_e[ok], scale_u),
                 "isotropy": float(np.mean(spread) / p_scale) if spread else float("nan")}
 
+    def centre_pressure(self, fields: Fields) -> float:
+        """The SPH interpolation of the pressure at the centre [Pa]."""
+        return float(line_probe(np.zeros((1, self.cfg["dim"])), fields["x"], fields["volume"], fields["h"],
+                                {"pressure": fields["pressure"]}, kernel=self.cfg["scheme"]["kernel"])["pressure"][0])
+
     def measure(self, index: int, t: float, fields: Fields) -> dict[str, Any]:
         p = fields["pressure"]
         k = int(np.argmax(p))
-        dim = self.cfg["dim"]
-        centre = line_probe(np.zeros((1, dim)), fields["x"], fields["volume"], fields["h"], {"pressure": p},
-                            kernel=self.cfg["scheme"]["kernel"])["pressure"][0]
+        centre = self.centre_pressure(fields)
         ref = self.reference_solution().at(t)
         row = {"p_max": float(p[k]), "r_p_max": float(np.linalg.norm(fields["x"][k])), "p_center": float(centre),
                "p_center_reference": float(ref.p[0]), "p_max_reference": float(ref.p.max())}
@@ -184,7 +187,7 @@ class Implosion(Scene):
         times = np.array([r["time"] for r in rows])
         pc = np.array([r["p_center"] for r in rows])
         k = int(np.nanargmax(pc)) if np.isfinite(pc).any() else 0
-        t_sph = _peak_time(times, pc, k)
+        t_sph = peak_time(times, pc, k)
         return {"focus": {"time": t_sph, "p_center": float(pc[k]), "time_reference": t_ref,
                           "p_center_reference": p_ref, "time_rel_err": abs(t_sph - t_ref) / t_ref if t_ref else None},
                 "errors": {"l1_pressure_max": max((r["l1_pressure"] for r in rows[1:]), default=None),
@@ -192,7 +195,7 @@ class Implosion(Scene):
                 "reference": {"geometry": ref.geometry, "cells": ref.cells, "steps": ref.steps}}
 
 
-def _peak_time(t: np.ndarray, y: np.ndarray, k: int) -> float:
+def peak_time(t: np.ndarray, y: np.ndarray, k: int) -> float:
     """Time of the maximum of y(t): the parabola through the largest sample and its two neighbours."""
     if 0 < k < len(t) - 1:
         t0, t1, t2 = t[k - 1: k + 2]

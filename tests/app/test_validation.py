@@ -46,3 +46,15 @@ def test_report_and_suite_names(tmp_path):
     assert parse_suites("all")[0] == "shock_tube"
     with pytest.raises(ConfigError, match="--suite='tube' is not allowed"):
         parse_suites("tube")
+
+
+def test_focus_is_sampled_densely_around_the_reference_focus():
+    from laserdrop.app.validation import radial
+
+    sim, rows, samples = radial.history(2, 16.0, [], 3, 6e-9, focus_samples=9)
+    t_ref = sim.scene.reference_solution().focus()[0]
+    times = [t for t, _ in samples]
+    assert len(rows) == 4 and len(samples) == 9 and times == sorted(times)
+    assert times[0] == pytest.approx((1 - radial.FOCUS_SPAN) * t_ref, rel=1e-9)
+    assert times[-1] == pytest.approx((1 + radial.FOCUS_SPAN) * t_ref, rel=1e-9)
+    assert max(p for _, p in samples) > 1e9  # the converging pulse reaches the centre in the window

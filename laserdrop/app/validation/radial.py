@@ -7,7 +7,9 @@ reference of the same liquid (:mod:`laserdrop.reference.radial`), in compression
   (1.5 t_focus), relative to the ring's pressure jump as in the shock tube (mean |p - p_ref| / 10 GPa;
   the error relative to the reference's own L1 norm, sum |p - p_ref| / sum |p_ref|, is reported next
   to it: the pulse is thin, so that norm is small and the relative error large), the observed rate,
-  the focus time against the reference;
+  the focus time against the reference (the SPH centre pressure sampled at 121 times within +-15% of
+  the reference's focus time: the focal spike is much narrower than the frame interval, and a
+  parabola through frames 0.25 ns apart put the peak 5% late at every resolution);
 * expansion: u = U r / R at 0 Pa.  U = 30 m/s with p_cut = -1.9 GPa: the tension is held, the centre
   pressure against the reference until the free surface's rarefaction reaches the centre (R / c0);
   U = 2 m/s with p_cut = -50 MPa: the core cavitates, its largest radius against the reference's.
@@ -24,6 +26,7 @@ import numpy as np
 from ... import scenes
 from ...analysis.errors import observed_order
 from ...io import tables
+from ...scenes.implosion import peak_time
 from ..simulation import Simulation
 from .common import Check, rel
 
@@ -31,16 +34,36 @@ S = "implosion"
 IMPLOSION = {"scene": "implosion"}
 
 
-def history(dim: int, resolution: float, extra: list[str], frames: int, t_end: float) -> tuple[Simulation, list]:
-    """Run one implosion scene in memory; every frame measured against the reference."""
+def history(dim: int, resolution: float, extra: list[str], frames: int, t_end: float,
+            focus_samples: int = 0) -> tuple[Simulation, list, list]:
+    """Run one implosion scene in memory; every frame measured against the reference.
+
+    ``focus_samples`` > 0: also the centre pressure at that many times evenly in (1 -+ FOCUS_SPAN)
+    t_focus of the reference (the focus is a spike far narrower than the frame interval), returned as
+    the third item, a list of (time [s], centre pressure [Pa]).
+    """
     cfg = scenes.resolve(IMPLOSION, [f"dim={dim}", f"implosion.resolution={resolution}", f"time.end={t_end}",
                                      f"output.frames={frames}", "output.render=false", *extra])
     sim = Simulation(cfg)
     rows = [{"time": 0.0, **sim.scene.measure(0, 0.0, sim.fields())}]
-    for k in range(1, frames + 1):
-        sim.advance_to(t_end * k / frames)
-        rows.append({"time": sim.t, **sim.scene.measure(k, sim.t, sim.fields())})
-    return sim, rows
+    frame_times = [t_end * k / frames for k in range(1, frames + 1)]
+    dense: list[float] = []
+    if focus_samples:
+        t_ref = sim.scene.reference_solution().focus()[0]
+        dense = list(np.linspace(1.0 - FOCUS_SPAN, 1.0 + FOCUS_SPAN, focus_samples) * t_ref)
+    samples = []
+    for t, is_frame in sorted([(t, True) for t in frame_times] + [(t, False) for t in dense if 0 < t < t_end]):
+        sim.advance_to(t)
+        fields = sim.fields()
+        if is_frame:
+            rows.append({"time": sim.t, **sim.scene.measure(len(rows), sim.t, fields)})
+        else:
+            samples.append((sim.t, sim.scene.centre_pressure(fields)))
+    return sim, rows, samples
+
+
+FOCUS_SPAN = 0.15  # dense centre-pressure samples within +-15% of the reference's focus time
+FOCUS_SAMPLES = 121  # 0.25% of the focus time apart
 
 
 def _nearest(rows: list[dict[str, Any]], t: float) -> dict[str, Any]:
@@ -53,16 +76,19 @@ Rows = list[dict[str, Any]]
 def implosion(dim: int, resolutions: list[float], frames: int, t_end: float) -> tuple[Rows, list[Check]]:
     out = []
     for res in resolutions:
-        sim, rows = history(dim, res, [], frames, t_end)
+        sim, rows, samples = history(dim, res, [], frames, t_end, FOCUS_SAMPLES)
         summ = sim.scene.finish(sim.t, sim.fields(), rows)
         t_f = summ["focus"]["time_reference"]
+        ts, pcs = np.array([t for t, _ in samples]), np.array([p for _, p in samples])
+        t_sph = peak_time(ts, pcs, int(np.argmax(pcs)))
         before, after = _nearest(rows, 0.75 * t_f), _nearest(rows, 1.5 * t_f)
         out.append({"dim": dim, "resolution": res, "particles": sim.n, "steps": sim.steps,
                     "l1_p_before": before["l1_pressure_jump"], "t_before": before["time"],
                     "l1_p_after": after["l1_pressure_jump"], "t_after": after["time"],
                     "l1_p_rel_before": before["l1_pressure"], "l1_p_rel_after": after["l1_pressure"],
-                    "focus_time": summ["focus"]["time"], "focus_time_reference": t_f,
-                    "focus_time_rel_err": summ["focus"]["time_rel_err"],
+                    "focus_time": t_sph, "focus_time_reference": t_f, "focus_time_rel_err": abs(t_sph - t_f) / t_f,
+                    "focus_time_frames": summ["focus"]["time"], "focus_p_center": float(pcs.max()),
+                    "focus_p_center_reference": summ["focus"]["p_center_reference"],
                     "isotropy_max": summ["errors"]["isotropy_max"]})
         r = out[-1]
         print(f"  implosion {dim}D R/dx={res:g} N={sim.n}: L1 p {r['l1_p_before']:.3f} / {r['l1_p_after']:.3f}, "
@@ -85,9 +111,9 @@ def implosion(dim: int, resolutions: list[float], frames: int, t_end: float) -> 
 def expansion(dim: int, resolution: float, frames: int, t_end: float) -> tuple[Rows, list[Check]]:
     """U = 30 m/s at p_cut = -1.9 GPa (tension held) and U = 2 m/s at -50 MPa (the core cavitates)."""
     base = ["implosion.pressure=0.0"]
-    held_sim, held = history(dim, resolution, [*base, "implosion.expansion_velocity=30.0", "eos.p_cut=-1.9e9"],
+    held_sim, held, _ = history(dim, resolution, [*base, "implosion.expansion_velocity=30.0", "eos.p_cut=-1.9e9"],
                              frames, t_end)
-    torn_sim, torn = history(dim, resolution, [*base, "implosion.expansion_velocity=2.0", "eos.p_cut=-50e6"],
+    torn_sim, torn, _ = history(dim, resolution, [*base, "implosion.expansion_velocity=2.0", "eos.p_cut=-50e6"],
                              frames, t_end)
     # the held phase: until the rarefaction from the free surface reaches the centre (t < R / c0), after
     # which the centre sees its focus, a singular event like the shock's focus

@@ -58,3 +58,13 @@ def test_focus_is_sampled_densely_around_the_reference_focus():
     assert times[0] == pytest.approx((1 - radial.FOCUS_SPAN) * t_ref, rel=1e-9)
     assert times[-1] == pytest.approx((1 + radial.FOCUS_SPAN) * t_ref, rel=1e-9)
     assert max(p for _, p in samples) > 1e9  # the converging pulse reaches the centre in the window
+
+
+def test_a_nucleus_held_by_surface_tension_is_reported_not_compared(tmp_path, monkeypatch):
+    from laserdrop.app.validation import rayleigh
+
+    table = rayleigh.rp.droplet_table
+    monkeypatch.setattr(rayleigh.rp, "droplet_table", lambda h, radii: table(h, radii=(10e-9, 50e-9)))
+    check = rayleigh.suite(tmp_path, quick=True)[0]
+    assert check.detail["not_growing_R0"] == [10e-9]  # 2 sigma / R = 110 MPa > |p_cut|: it stays a nucleus
+    assert check.passed and check.value < 0.05, check

@@ -5,7 +5,9 @@ run's ``timeline.csv`` if one is given, else the stated default: +10 GPa focus a
 the cut-off from 11 ns), integrated with the Keller-Miksis equation (the compressible form: the
 nucleus collapses at wall speeds near the sound speed during the compression) with and without
 surface tension and viscosity (:mod:`laserdrop.reference.rayleigh_plesset`).  Reported: the radius
-histories, their relative difference at 70 ns, the Weber and Reynolds numbers of the droplet.
+histories, their relative difference at 70 ns for the cavities that grow (at least double), the
+nuclei that do not grow (below the Blake radius, ~2 sigma / |p|, surface tension holds them), the
+Weber and Reynolds numbers of the droplet.
 Writes ``rayleigh-plesset/rayleigh_plesset.{csv,md,png}``.
 """
 
@@ -55,10 +57,14 @@ def suite(out: Path, quick: bool = False, timeline: str | None = None, **options
     tt = np.linspace(0.0, 70e-9, 400)
     overlay_plot(out / "rayleigh_plesset.png", [("R [um]", lines), ("p_inf [GPa]", [("", tt * 1e9, [
         history(x) * 1e-9 for x in tt])])], "t [ns]", "cavity of 50 nm in liquid tin (Keller-Miksis)")
-    growing = [r for r in rows if not r["collapsed"]]
+    # growing: the cavity with sigma and mu has at least doubled by 70 ns.  A nucleus below the Blake
+    # radius (~2 sigma / |p|: 22 nm at -50 MPa) is held by its surface tension and does not grow; it is
+    # reported, not compared (the droplet's cavities are micrometres: far above it)
+    growing = [r for r in rows if not r["collapsed"] and r["R_end_with"] > 2.0 * r["R0"]]
+    held = sorted({r["R0"] for r in rows if r not in growing})
     worst = max(r["rel_diff_end"] for r in growing) if growing else float("nan")
     return [Check(S, "sigma_mu_effect", "growing cavities: R(70 ns) with and without sigma, mu differ < 5%", worst,
-                  bool(growing) and worst < 0.05, {"rows": rows, "source": source}),
+                  bool(growing) and worst < 0.05, {"rows": rows, "source": source, "not_growing_R0": held}),
             Check(S, "weber", "We = rho U^2 L / sigma of the droplet >> 1 (U 1000 m/s, L 50 um)", nums["We"],
                   nums["We"] > 1e4, nums),
             Check(S, "reynolds", "Re = rho U L / mu of the droplet >> 1", nums["Re"], nums["Re"] > 1e4, nums)]

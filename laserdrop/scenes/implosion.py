@@ -157,7 +157,8 @@ class Implosion(Scene):
 
     def cavity_radius(self, fields: Fields) -> float:
         """Outer radius [m] of the cavitated core: the largest radius r such that every radial bin inside
-        it holds liquid below rho(p_cut) on average (0 if the centre bin is intact)."""
+        it holds liquid below rho(p_cut) on average (0 if the innermost occupied bin is intact).  Bins
+        without a particle (the centre of a lattice with no particle at the origin) are passed over."""
         r = self.radial(fields)["r"]
         bins = np.linspace(0.0, COMPARED * self.radius, self._bins() + 1)
         k = np.digitize(r, bins) - 1
@@ -165,7 +166,9 @@ class Implosion(Scene):
         out = 0.0
         for b in range(len(bins) - 1):
             sel = k == b
-            if sel.sum() == 0 or fields["mass"][sel].sum() / fields["volume"][sel].sum() >= rho_c * (1 - 1e-4):
+            if sel.sum() == 0:
+                continue
+            if fields["mass"][sel].sum() / fields["volume"][sel].sum() >= rho_c * (1 - 1e-4):
                 break
             out = bins[b + 1]
         return float(out)

@@ -54,3 +54,19 @@ def test_implosion_3d_and_expansion_against_the_radial_reference():
     assert row["p_center_reference"] < -0.3e9  # the centre is in tension, held at -1.9 GPa
     assert abs(row["p_center"] / row["p_center_reference"] - 1) < 0.03
     assert row["r_cavity"] == 0.0 and row["r_cavity_reference"] == 0.0
+
+
+def test_cavitated_core_seen_past_an_empty_centre_bin():
+    """The 3D lattice has no particle at the origin: the centre bin is empty and must not hide the core."""
+    use_backend("cpu", "f64")
+    cfg = scenes.resolve({"scene": "implosion"}, ["dim=3", "implosion.resolution=12", "time.end=9e-9",
+                                                  "output.render=false", "implosion.pressure=0.0",
+                                                  "implosion.expansion_velocity=2.0", "eos.p_cut=-50e6"])
+    sim = Simulation(cfg)
+    sim.advance_to(9e-9)
+    f = sim.fields()
+    r = np.linalg.norm(f["x"], axis=1)
+    assert r.min() > 0.8 * 25e-6 / 12  # the first bin (R / resolution wide) holds no particle
+    ref = sim.scene.reference_solution().at(sim.t).r_cavity
+    got = sim.scene.cavity_radius(f)
+    assert ref > 0 and 0.5 * ref < got < 1.5 * ref, (got, ref)

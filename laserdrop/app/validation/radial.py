@@ -11,7 +11,8 @@ reference of the same liquid (:mod:`laserdrop.reference.radial`), in compression
   the reference's focus time: the focal spike is much narrower than the frame interval, and a
   parabola through frames 0.25 ns apart put the peak 5% late at every resolution);
 * expansion: u = U r / R at 0 Pa.  U = 30 m/s with p_cut = -1.9 GPa: the tension is held, the centre
-  pressure against the reference until the free surface's rarefaction reaches the centre (R / c0);
+  pressure against the reference until the free surface's rarefaction reaches the centre ((R - 2 h) / c0:
+  the SPH front is spread over the kernel support);
   U = 2 m/s with p_cut = -50 MPa: the core cavitates, its largest radius against the reference's.
 Writes ``implosion/implosion.{csv,md}`` and ``implosion/expansion.{csv,md}``.
 """
@@ -115,19 +116,25 @@ def expansion(dim: int, resolution: float, frames: int, t_end: float) -> tuple[R
                              frames, t_end)
     torn_sim, torn, _ = history(dim, resolution, [*base, "implosion.expansion_velocity=2.0", "eos.p_cut=-50e6"],
                              frames, t_end)
-    # the held phase: until the rarefaction from the free surface reaches the centre (t < R / c0), after
-    # which the centre sees its focus, a singular event like the shock's focus
-    t_wave = held_sim.scene.radius / held_sim.eos.c0
+    # the held phase: until the rarefaction from the free surface reaches the centre, after which the
+    # centre sees its focus, a singular event like the shock's focus.  The SPH front is spread over the
+    # kernel support (2 h), so its foot arrives 2 h / c0 before the reference's sharp front at R / c0:
+    # the frames compared end there (as the tube compares where the free-end waves have not reached)
+    h = held_sim.cfg["scheme"]["h_factor"] * held_sim.initial.spacing
+    t_wave = (held_sim.scene.radius - 2.0 * h) / held_sim.eos.c0
     phase = [r for r in held[1:] if r["time"] < t_wave and abs(r["p_center_reference"]) > 1e8]
     worst = max((rel(r["p_center"], r["p_center_reference"]) for r in phase), default=float("nan"))
+    late = [r for r in held[1:] if r["time"] < held_sim.scene.radius / held_sim.eos.c0]
+    worst_to_r_over_c0 = max((rel(r["p_center"], r["p_center_reference"]) for r in late), default=float("nan"))
     peak = max(torn, key=lambda r: r["r_cavity"])
     peak_ref = max(torn, key=lambda r: r["r_cavity_reference"])
     core = rel(peak["r_cavity"], peak_ref["r_cavity_reference"]) if peak_ref["r_cavity_reference"] > 0 else float("nan")
     rows = [{"case": "held", "dim": dim, **r} for r in held] + [{"case": "torn", "dim": dim, **r} for r in torn]
     checks = [Check(S, f"expansion_{dim}d_held", f"{dim}D, U = 30 m/s, p_cut = -1.9 GPa: centre pressure within 3% of "
-                    f"the reference while the tension is held (t < R / c0 = {t_wave * 1e9:.1f} ns)", worst,
+                    f"the reference while the tension is held (t < (R - 2h) / c0 = {t_wave * 1e9:.1f} ns)", worst,
                     bool(np.isfinite(worst) and worst < 0.03),
-                    {"particles": held_sim.n, "p_min": min(r["p_center"] for r in held), "frames": len(phase)}),
+                    {"particles": held_sim.n, "p_min": min(r["p_center"] for r in held), "frames": len(phase),
+                     "worst_to_R_over_c0": worst_to_r_over_c0}),
               Check(S, f"expansion_{dim}d_core", f"{dim}D, U = 2 m/s, p_cut = -50 MPa: largest cavitated core radius "
                     "within 25% of the reference's", core, bool(np.isfinite(core) and core < 0.25),
                     {"r_cavity_max": peak["r_cavity"], "t": peak["time"],

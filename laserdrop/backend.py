@@ -83,21 +83,33 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
                            "install the driver or choose another --arch")
     if precision == "f64" and not _f64_works(ti):
         ti.reset()
-        raise BackendError(f"precision='f64' is not supported by arch={arch!r} on this device; use f32")
+        raise BackendError(f"precision='f64' is not supported by arch={arch!r} on this device (no 64-bit "
+                           "arithmetic or pow in its kernels); use --precision f32")
     _current = Backend(arch, precision, got, threads)
     return _current
 
 
 def _f64_works(ti) -> bool:
-    """Probe: does a kernel on this device keep 1 + 1e-12 apart from 1?"""
+    """Probe: does a kernel on this device keep 1 + 1e-12 apart from 1, and compile a 64-bit pow (the
+    Tait equation's; Vulkan's GLSL.std.450 Pow takes 32-bit operands only)?"""
     probe = ti.field(ti.f64, shape=())
 
     @ti.kernel
     def k(eps: ti.f64):
         probe[None] = (1.0 + eps) - 1.0
 
+    @ti.kernel
+    def power(x: ti.f64):
+        probe[None] = ti.pow(x, 7.15)
+
     k(1e-12)
-    return abs(probe[None] - 1e-12) < 1e-15
+    if abs(probe[None] - 1e-12) >= 1e-15:
+        return False
+    try:
+        power(1.01)
+    except RuntimeError:  # the shader compiler refuses the instruction
+        return False
+    return abs(probe[None] - 1.01**7.15) < 1e-12
 
 
 def sync() -> None:

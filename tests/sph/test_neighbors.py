@@ -1,11 +1,11 @@
-"""Cell-list neighbour search against brute force, on cpu and vulkan, f32 and f64, 1D to 3D."""
+"""Cell-list neighbour search against brute force, on cpu (f32, f64) and vulkan (f32), 1D to 3D."""
 
 import numpy as np
 import pytest
 import taichi as ti
 from conftest import use_backend
 
-from laserdrop.errors import PhysicsError
+from laserdrop.errors import BackendError, PhysicsError
 from laserdrop.sph.neighbors import NeighborList
 
 CAPACITY = 2048
@@ -103,6 +103,10 @@ def _check(nl: NeighborList, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("dim", [1, 2, 3])
 @pytest.mark.parametrize("precision", ["f32", "f64"])
 def test_matches_brute_force(arch, precision, dim):
+    if arch == "vulkan" and precision == "f64":  # no 64-bit pow in Vulkan shaders: refused up front
+        with pytest.raises(BackendError, match="precision='f64' is not supported by arch='vulkan'"):
+            use_backend(arch, precision)
+        return
     nl, x, r = _setup(arch, precision, dim)
     pos, rad = _random_points(dim, N_BY_DIM[dim], seed=dim)
     pos, rad = _load(x, r, pos, rad, precision)

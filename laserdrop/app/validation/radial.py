@@ -33,6 +33,8 @@ from .common import Check, rel
 
 S = "implosion"
 IMPLOSION = {"scene": "implosion"}
+FOCUS_SPAN = 0.15  # dense centre-pressure samples within +-15% of the reference's focus time
+FOCUS_SAMPLES = 121  # 0.25% of the focus time apart
 
 
 def history(dim: int, resolution: float, extra: list[str], frames: int, t_end: float,
@@ -61,10 +63,6 @@ def history(dim: int, resolution: float, extra: list[str], frames: int, t_end: f
         else:
             samples.append((sim.t, sim.scene.centre_pressure(fields)))
     return sim, rows, samples
-
-
-FOCUS_SPAN = 0.15  # dense centre-pressure samples within +-15% of the reference's focus time
-FOCUS_SAMPLES = 121  # 0.25% of the focus time apart
 
 
 def _nearest(rows: list[dict[str, Any]], t: float) -> dict[str, Any]:

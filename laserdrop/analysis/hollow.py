@@ -65,9 +65,9 @@ def _widened_counts(lab: np.ndarray, ids: np.ndarray, reach: float, allowed: np.
 
 def _deepest(body: VoxelBody, lab: np.ndarray, keep: np.ndarray, ids: np.ndarray) -> np.ndarray:
     """Largest depth [m] of each component ``ids`` of ``lab`` (``keep``: labels marked for them)."""
-    sel = keep[lab]
+    idx = np.nonzero(keep[lab])
     dmax = np.zeros(keep.size)
-    np.maximum.at(dmax, lab[sel], body.distance[sel].astype(np.float64))
+    np.maximum.at(dmax, lab[idx], body.distance(idx).astype(np.float64))
     return np.maximum(dmax[ids] - (body.radius_factor - 0.5) * body.size, 0.0)
 
 

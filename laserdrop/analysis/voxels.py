@@ -17,7 +17,7 @@ change their meaning with resolution; a scene passes its nominal spacing, e.g. (
   (the sparse ablating layer above the spalled surface) does not enclose the gap under it.
 - *depth* of a point: its distance to the free surface, taken half a particle size outside the
   outermost particle centres (the cell walls): distance from the centre of its voxel to the nearest
-  outside voxel centre (Euclidean distance transform) minus (radius_factor - 1/2) s, floored at 0.
+  outside voxel centre (Euclidean) minus (radius_factor - 1/2) s, floored at 0.
   The outermost layer of an intact lattice ball has depth ~0.5 s; a particle at radius r lies at
   R - r within 0.9 s (tested: the voxel read-out and the stair steps of the lattice surface).
 """
@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 #: Liquid radius of a particle in units of its size s_i = volume_i^(1/dim).  Every point of an intact
 #: square / simple cubic lattice of spacing s is within sqrt(dim)/2 s (0.707 s in 2D, 0.866 s in 3D)
@@ -63,7 +64,22 @@ class VoxelBody(NamedTuple):
     radius_factor: float
     liquid: np.ndarray  # bool grid
     outside: np.ndarray  # bool grid
-    distance: np.ndarray  # float32 grid: distance [m] from each voxel centre to the nearest outside one
+    rim: cKDTree  # voxel indices of the outside voxels with a face neighbour that is not outside
+
+    def distance(self, idx) -> np.ndarray:
+        """Distance [m] (float32) from the centres of voxels ``idx`` (an index tuple, as from a boolean
+        mask's ``nonzero()``) to the nearest outside voxel centre; 0 for outside voxels.
+
+        The nearest outside voxel of any voxel is a rim voxel (from any other outside voxel a step
+        along the axis of the largest offset leads to an outside voxel nearer by), so this equals the
+        Euclidean distance transform of ``~outside`` read at ``idx``, at the cost of a tree query per
+        point instead of a transform of the whole grid (0.23 s a frame for the default droplet)."""
+        idx = tuple(np.asarray(a).ravel() for a in idx)
+        d = np.full(idx[0].size, np.inf)
+        if self.rim.n > 0:
+            d, _ = self.rim.query(np.stack(idx, axis=1).astype(np.float64))
+        d[self.outside[idx]] = 0.0
+        return (d * self.voxel).astype(np.float32)
 
     def index(self, points: np.ndarray) -> np.ndarray:
         """Voxel index (k, dim) of each point (clipped to the grid)."""
@@ -81,7 +97,7 @@ class VoxelBody(NamedTuple):
         sqrt(dim)/2 voxels of the point's own depth.
         """
         points = np.asarray(points, dtype=np.float64).reshape(-1, self.liquid.ndim)
-        d = self.distance[tuple(self.index(points).T)].astype(np.float64)
+        d = self.distance(tuple(self.index(points).T)).astype(np.float64)
         return np.maximum(d - (self.radius_factor - 0.5) * self.size, 0.0)
 
 
@@ -224,5 +240,7 @@ def voxel_body(
     outside = reachable(~liquid, probe_factor * size / voxel)
     if probe_factor > 0.0:
         outside |= open_regions(~liquid, outside, max_open)
-    distance = (ndimage.distance_transform_edt(~outside) * voxel).astype(np.float32)
-    return VoxelBody(lo, float(voxel), float(size), float(radius_factor), liquid, outside, distance)
+    face = ndimage.generate_binary_structure(dim, 1)
+    rim = outside & ndimage.binary_dilation(~outside, structure=face)
+    return VoxelBody(lo, float(voxel), float(size), float(radius_factor), liquid, outside,
+                     cKDTree(np.argwhere(rim).astype(np.float64)))

@@ -114,7 +114,7 @@ SCHEMA: dict[str, Any] = {
     },
     "time": {
         "end": Key(50e-9, F, "end time [s]", gt=0),
-        "cfl": Key(0.4, F, "CFL number: dt = cfl * min h / (c + |u|); above 1 the scheme is unstable (allowed up "
+        "cfl": Key(0.4, F, "CFL number: dt = cfl * min h / (c + |u - u0|); above 1 the scheme is unstable (allowed up "
                    "to 4 to test the watchdog)", gt=0, le=4),
         "max_steps": Key(10_000_000, int, "stop after this many steps", gt=0),
     },

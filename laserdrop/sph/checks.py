@@ -36,11 +36,11 @@ def check_step(particles, dt: float, bad: int, steps: int, t: float, t_end: floa
             f"volume {f['volume'][bad]:.6g}")
     if dt <= COLLAPSE * max(t_end, 1e-30):
         f = particles.fields()
-        speed = f["sound_speed"] + np.linalg.norm(f["velocity"], axis=1)
+        speed = f["sound_speed"] + f["slip"]
         k = int(np.argmin(f["h"] / np.maximum(speed, 1e-300)))
         raise PhysicsError(
             f"time step collapsed to {dt:.3g} s at step {steps}, t={t:.6g} s: particle {k} at "
-            f"x={f['x'][k].tolist()} has h {f['h'][k]:.3g} m, speed c+|u| {speed[k]:.3g} m/s, "
+            f"x={f['x'][k].tolist()} has h {f['h'][k]:.3g} m, speed c+|u-u0| {speed[k]:.3g} m/s, "
             f"density {f['density'][k]:.6g}")
 
 

@@ -9,9 +9,14 @@ which makes the update second order in time for the fluxes, plus the shifting ve
 Smoothing length (``smoothing``): ``volume`` h = h_factor w^(1/dim), clipped to [h_min_ratio,
 h_max_ratio] h0 (keeps h/dx fixed as particles compress or stretch); ``fixed`` h = h0.
 
-Stable step: dt = min over particles of cfl h / (c + |u|), and no particle may change its volume or
-mass by more than a quarter in one step (rates of the last step): cavitated liquid has a tiny sound
-speed, so the acoustic CFL alone does not bound its volume change.  The same pass finds the first
+Stable step: dt = min over particles of cfl h / (c + |u - u0|), the ALE Courant condition: the
+particles move with the transport velocity u0, so waves cross them at (u - u0) +- c, and the step does
+not depend on the frame (a droplet flying at 500 m/s takes the steps of one at rest).  |u - u0| is
+the slip of the last step (its u0 against the velocity it ended with; 0 at the start).  With c + |u|
+the 1600 m/s ablated layer set the droplet's step: 398 steps to 70 ns against 322 (measured, README).
+And no particle may change its volume or mass by more than a quarter in one step (rates of the last
+step): cavitated liquid has a tiny sound speed, so the acoustic CFL alone does not bound its volume
+change.  The same pass finds the first
 invalid particle (NaN, infinite, rho <= 0 or w <= 0) for the watchdog (:mod:`laserdrop.sph.checks`).
 """
 
@@ -63,6 +68,7 @@ class Integrator:
             if ti.static(self.clip):
                 self.transport.clip_void_wall(i)
             ps.mom[i] += dt * ps.dmom[i]
+            ps.slip[i] = (ps.u0[i] - ps.mom[i] / ps.m[i]).norm()  # before derive() resets u0
             if ti.static(self.adapt_h):
                 h = self.h_factor * ti.pow(ps.w[i], 1.0 / self.dim)
                 h = ti.min(ti.max(h, self.h_min * ps.h0[i]), self.h_max * ps.h0[i])
@@ -90,7 +96,7 @@ class Integrator:
             bad = -1
             energy = 0.0
             for i in range(ch * self.chunk, ti.min((ch + 1) * self.chunk, ps.n)):
-                v = ps.c[i] + ps.u[i].norm()
+                v = ps.c[i] + ps.slip[i]
                 ok = ps.rho[i] > 0.0 and ps.w[i] > 0.0 and v == v and v < 1e30 and ps.p[i] == ps.p[i]
                 if not ok and bad < 0:
                     bad = i

@@ -13,7 +13,9 @@ import taichi as ti
 
 from .kernels import SUPPORT
 
-STATE = ("x", "w", "m", "mom", "h", "h0")  # the conserved per-particle arrays (everything else is derived)
+# the per-particle arrays a step starts from: the conserved ones, h, and the slip of the last step
+# (it sets the stable step); everything else is derived from them
+STATE = ("x", "w", "m", "mom", "h", "h0", "slip")
 
 
 @ti.data_oriented
@@ -39,6 +41,7 @@ class ParticleSet:
         # moment lam = sum_j w_j (x_j - x_i) . grad_i W_ij / dim (about 1 inside, 1/2 at a free surface)
         self.u0, self.lam = vec(), sca()
         self.du = vec()  # the shifting part of u0 (u0 = u_half + du)
+        self.slip = sca()  # |u0 - u| [m/s] of the last step, u the velocity it ended with (integrator.py)
         # right-hand sides
         self.dw, self.dm, self.dmom = sca(), sca(), vec()
 
@@ -71,21 +74,23 @@ class ParticleSet:
         rho = np.asarray(density, dtype=np.float64).reshape(n)
         m = w * rho
         hh = np.broadcast_to(np.asarray(h, dtype=np.float64), (n,))
-        self.load_state({"x": x, "w": w, "m": m, "mom": m[:, None] * u, "h": hh, "h0": hh})
+        self.load_state({"x": x, "w": w, "m": m, "mom": m[:, None] * u, "h": hh, "h0": hh, "slip": np.zeros(n)})
 
     def state(self) -> dict[str, np.ndarray]:
-        """Conserved state (:data:`STATE`) in the fields' own dtype, so a checkpoint resumes bitwise."""
+        """The state a step starts from (:data:`STATE`) in the fields' own dtype, so a checkpoint resumes
+        bitwise."""
         return {k: getattr(self, k).to_numpy() for k in STATE}
 
     def load_state(self, st: dict[str, np.ndarray]) -> None:
         """Restore what :meth:`state` returned."""
-        for k in STATE:
-            getattr(self, k).from_numpy(self._np(st[k]))
+        for k in STATE:  # (a checkpoint from before the slip was kept resumes with slip 0)
+            getattr(self, k).from_numpy(self._np(st[k] if k in st or k != "slip" else np.zeros(self.n)))
         self.support.from_numpy(self._np(SUPPORT * np.asarray(st["h"])))
 
     def fields(self) -> dict[str, np.ndarray]:
-        """Output arrays: positions, density, pressure, velocity, volume, mass, h (float64)."""
+        """Output arrays: positions, density, pressure, velocity, volume, mass, momentum, h, sound speed,
+        slip |u - u0| of the last step (float64)."""
         get = lambda f: f.to_numpy().astype(np.float64)  # noqa: E731
         return {"x": get(self.x), "density": get(self.rho), "pressure": get(self.p), "velocity": get(self.u),
                 "volume": get(self.w), "mass": get(self.m), "momentum": get(self.mom), "h": get(self.h),
-                "sound_speed": get(self.c)}
+                "sound_speed": get(self.c), "slip": get(self.slip)}

@@ -77,7 +77,7 @@ class VoxelBody(NamedTuple):
         idx = tuple(np.asarray(a).ravel() for a in idx)
         d = np.full(idx[0].size, np.inf)
         if self.rim.n > 0:
-            d, _ = self.rim.query(np.stack(idx, axis=1).astype(np.float64))
+            d, _ = self.rim.query(np.stack(idx, axis=1).astype(np.float64), workers=-1)
         d[self.outside[idx]] = 0.0
         return (d * self.voxel).astype(np.float32)
 

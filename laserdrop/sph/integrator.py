@@ -13,11 +13,12 @@ Stable step: dt = min over particles of cfl h / (c + |u - u0|), the ALE Courant 
 particles move with the transport velocity u0, so waves cross them at (u - u0) +- c, and the step does
 not depend on the frame (a droplet flying at 500 m/s takes the steps of one at rest).  |u - u0| is
 the slip of the last step (its u0 against the velocity it ended with; 0 at the start).  With c + |u|
-the 1600 m/s ablated layer set the droplet's step: 398 steps to 70 ns against 322 (measured, README).
+the 1600 m/s ablated layer set the droplet's step: the default droplet took 398 steps to 70 ns, with
+c + |u - u0| it takes 324 (without frames; README, Speed).
 And no particle may change its volume or mass by more than a quarter in one step (rates of the last
 step): cavitated liquid has a tiny sound speed, so the acoustic CFL alone does not bound its volume
-change.  The same pass finds the first
-invalid particle (NaN, infinite, rho <= 0 or w <= 0) for the watchdog (:mod:`laserdrop.sph.checks`).
+change.  The same pass finds the first invalid particle (NaN, infinite, rho <= 0 or w <= 0) for
+the watchdog (:mod:`laserdrop.sph.checks`).
 """
 
 import taichi as ti

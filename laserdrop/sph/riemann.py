@@ -11,10 +11,10 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
   acoustic error < 0.05% of the jump) or a side is cavitated; otherwise the Tait two-rarefaction
   solution and one Newton step on the Tait wave curves, with fitted shock curves (tait_fits.py) so
   that the pair loop needs no pow/log/exp.  Within 0.5% of ``exact`` for jumps up to 125 GPa and
-  +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4).  The choice is a real branch on
-  cpu (the pair loop is not vectorised): a weak pair costs what an acoustic one does, a strong one
-  about 5x; the droplet's flux pass costs 1.0x acoustic at t = 0 (6.8% of the pairs strong) and
-  1.8x after 3 steps (24%).  Two passes (every pair acoustic, then the strong ones) measured slower.
+  +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4).  Cost on the default droplet's
+  flux pass (2-core VM, where one process to the next scatters by up to 1.5x): 1.0-1.9x acoustic;
+  6.8% of its pair entries are strong at t = 0, 24% after 3 steps.  Two passes (every pair with the
+  acoustic solver, the strong ones again) measured 1.5x slower than one and were not kept.
 - ``exact`` (:func:`newton`): Newton iterations on f_L(p) + f_R(p) + u_R - u_L = 0 with the Tait shock
   and rarefaction branches (Ivings, Causon & Toro 1998; the numpy reference is
   :mod:`laserdrop.reference.tait_riemann`).

@@ -14,13 +14,14 @@ cd "$(dirname "$0")/.."
 before="$1"; after="${2:-HEAD}"; rounds="${3:-2}"; out="${4:-runs/main_ab}"
 [ -x /usr/bin/time ] || { echo "bench/main_ab.sh: /usr/bin/time is missing (apt-get install time)" >&2; exit 2; }
 mkdir -p "$out"
+out="$(realpath "$out")"
 tmp="$(mktemp -d)"
 trap 'for t in before after; do git worktree remove --force "$tmp/$t" 2>/dev/null || true; done; rm -rf "$tmp"' EXIT
 git worktree add -q --detach "$tmp/before" "$before"
 git worktree add -q --detach "$tmp/after" "$after"
 for k in $(seq 1 "$rounds"); do
   for tag in before after; do
-    run="$(realpath "$out")/run_$tag"
+    run="$out/run_$tag"
     (cd "$tmp/$tag" && PYTHONPATH="$tmp/$tag" /usr/bin/time -v python3 -m laserdrop run scenes/droplet.toml \
        --out "$run" --overwrite > "$out/${tag}_$k.log" 2> "$out/${tag}_$k.time")
     python3 - "$out" "$tag" "$k" "$(git rev-parse --short "$(eval echo \$$tag)")" <<'PY'

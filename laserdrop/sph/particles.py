@@ -84,7 +84,7 @@ class ParticleSet:
     def load_state(self, st: dict[str, np.ndarray]) -> None:
         """Restore what :meth:`state` returned."""
         for k in STATE:  # (a checkpoint from before the slip was kept resumes with slip 0)
-            getattr(self, k).from_numpy(self._np(st[k] if k in st or k != "slip" else np.zeros(self.n)))
+            getattr(self, k).from_numpy(self._np(st.get(k, np.zeros(self.n)) if k == "slip" else st[k]))
         self.support.from_numpy(self._np(SUPPORT * np.asarray(st["h"])))
 
     def fields(self) -> dict[str, np.ndarray]:

@@ -21,8 +21,9 @@ def _steps(extra: list[str], n: int = 12) -> tuple[list[float], Simulation]:
 
 
 def test_a_translating_droplet_takes_the_steps_of_one_at_rest():
-    """At 500 m/s (a fifth of c0) the steps with c + |u| would be 20% shorter; with the slip |u - u0| of
-    the transport velocity they are those of the droplet at rest to round-off, and so is its pressure."""
+    """At 500 m/s the steps with c + |u| were up to 9% shorter (measured on that step); with the slip
+    |u - u0| of the transport velocity they are those of the droplet at rest to round-off, and so is
+    its pressure."""
     use_backend("cpu", "f64")
     rest, a = _steps([])
     moving, b = _steps(["perturb.velocity=[500.0, 0.0, 0.0]"])
@@ -30,4 +31,4 @@ def test_a_translating_droplet_takes_the_steps_of_one_at_rest():
     fa, fb = a.fields(), b.fields()
     scale = np.abs(fa["pressure"]).max()
     assert np.abs(fa["pressure"] - fb["pressure"]).max() < 1e-6 * scale
-    assert b.fields()["slip"].max() < 0.2 * a.eos.c0  # the slip is the shifting velocity and the half-step
+    assert fb["slip"].max() < 0.2 * a.eos.c0  # the slip is the shifting velocity and the half-step

@@ -10,7 +10,9 @@ the JSON data a checkpoint keeps.  :func:`standard_outputs` gives the outputs of
 * :class:`Images` the scene's views per frame (:mod:`laserdrop.viz`) and their animations;
 * :class:`LiveImage` ``live.png``: the latest image, for watching a long run;
 * :class:`ProgressLine` the progress line on the terminal.
-Checkpoints are the run's own business (:mod:`laserdrop.app.runner`).
+With ``output.background`` all but the progress line run in a second process
+(:mod:`laserdrop.app.output_worker`) while the stepping goes on.  Checkpoints are the run's own
+business (:mod:`laserdrop.app.runner`).
 """
 
 from __future__ import annotations
@@ -57,6 +59,15 @@ class Output:
     def load_state(self, state: dict[str, Any]) -> None:
         pass
 
+    def states(self) -> dict[str, Any]:
+        """``{name: state()}``, the entries of a checkpoint's ``outputs``."""
+        return {self.name: self.state()} if self.name else {}
+
+    def load_states(self, states: dict[str, Any]) -> None:
+        """Restore this output's entry of a checkpoint's ``outputs``."""
+        if self.name:
+            self.load_state(states.get(self.name, {}))
+
 
 class VtuFrames(Output):
     """``particles_NNNN.vtu`` per frame and the ``particles.pvd`` index."""
@@ -84,7 +95,8 @@ class VtuFrames(Output):
 
 
 class Timeline(Output):
-    """``timeline.csv``: one row per frame with the conservation totals and the scene's measures."""
+    """``timeline.csv``: one row per frame with the conservation totals and the scene's measures; at
+    the end the scene's summary of them (``Scene.finish``)."""
 
     name = "timeline"
 
@@ -98,6 +110,9 @@ class Timeline(Output):
         row["kinetic_energy"] = tot["kinetic_energy"]
         self.rows.append(row)
         tables.write_csv(run.dir / "timeline.csv", self.rows)
+
+    def finish(self, run, fields):
+        return run.sim.scene.finish(run.sim.t, fields, self.rows)
 
     def state(self):
         return {"rows": self.rows}
@@ -250,9 +265,11 @@ class ProgressLine(Output):
         self.progress.close()
 
 
-def standard_outputs(cfg: dict[str, Any], quiet: bool) -> list[Output]:
-    """The outputs of a run of ``cfg``, in the order they are called."""
-    out: list[Output] = [ProgressLine(cfg["time"]["end"], enabled=not quiet)]
+def frame_outputs(cfg: dict[str, Any]) -> list[Output]:
+    """The outputs of a run of ``cfg`` that write files per frame, in the order they are called (they
+    read of the run only ``dir``, ``cfg``, ``sim.scene``, ``sim.initial`` and, at the end, ``sim.t``:
+    :mod:`laserdrop.app.output_worker` runs them in a second process)."""
+    out: list[Output] = []
     if cfg["output"]["vtu"]:
         out.append(VtuFrames())
     render = cfg["output"]["render"]
@@ -262,4 +279,17 @@ def standard_outputs(cfg: dict[str, Any], quiet: bool) -> list[Output]:
         out.append(images)
         if cfg.get("render", {}).get("live", False):
             out.append(LiveImage(images))
+    return out
+
+
+def standard_outputs(cfg: dict[str, Any], quiet: bool) -> list[Output]:
+    """The outputs of a run of ``cfg``, in the order they are called: the progress line, then the
+    frame outputs, in a worker process with ``output.background``."""
+    out: list[Output] = [ProgressLine(cfg["time"]["end"], enabled=not quiet)]
+    if cfg["output"].get("background", False):
+        from .output_worker import Background
+
+        out.append(Background(cfg))
+    else:
+        out += frame_outputs(cfg)
     return out

@@ -156,6 +156,10 @@ class Run:
         try:
             self._loop()
         except PhysicsError as exc:
+            try:
+                self._output_states()  # the frames a background worker still holds are written first
+            except Exception as worker:  # noqa: BLE001 - the physics error is the one to report
+                self.log.warning(f"the frame outputs failed too: {worker}")
             raise PhysicsError(f"{exc}; {kept(self.dir, self.next_index)}") from exc
         return self._finish()
 
@@ -169,7 +173,7 @@ class Run:
         self.sim.load_state({"arrays": ck.arrays, **m})
         self.sim.scene.load_state(m.get("scene_state", {}))
         for o in self.outputs:
-            o.load_state(m.get("outputs", {}).get(o.name, {}))
+            o.load_states(m.get("outputs", {}))
         self.next_index, self.tot0 = int(m["next_index"]), m["tot0"]
         self.wall_before = float(m["wall_time"])
         self.resumes = [*m.get("resumes", []), self.sim.steps]
@@ -245,6 +249,13 @@ class Run:
     def elapsed(self) -> float:
         return self.wall_before + time.perf_counter() - self.wall0
 
+    def _output_states(self) -> dict[str, Any]:
+        """Every output's state by name (waits for the frames a background worker still holds)."""
+        out: dict[str, Any] = {}
+        for o in self.outputs:
+            out.update(o.states())
+        return out
+
     def checkpoint(self, reason: str) -> Path:
         """Write a checkpoint of the current (watchdog-checked) state and every output's state."""
         self.sim.stable_dt()  # the watchdog: never checkpoint an invalid state
@@ -254,7 +265,7 @@ class Run:
         meta.update({"next_index": self.next_index, "tot0": self.tot0, "wall_time": self.elapsed(),
                      "cfg": self.cfg, "arch": b.arch, "precision": b.precision, "threads": b.threads,
                      "particles": self.sim.n, "resumes": self.resumes, "scene_state": self.sim.scene.state(),
-                     "outputs": {o.name: o.state() for o in self.outputs}})
+                     "outputs": self._output_states()})
         path = checkpoint.save(self.dir, st["arrays"], meta, keep=self.ck["keep"])
         self.last_checkpoint = time.monotonic()
         self.log.write(f"checkpoint ({reason}): step {self.sim.steps}, t={self.sim.t:.6g} s, "
@@ -280,8 +291,6 @@ class Run:
             "resumed_at_steps": self.resumes, "warnings": self.log.warnings,
             "start": self.tot0, "end": tot1, "mass_drift_rel": d["mass"], "momentum_drift_rel": d["momentum"],
         }
-        rows = next((o.rows for o in self.outputs if o.name == "timeline"), [])
-        summary.update(sim.scene.finish(sim.t, end, rows))
         for o in self.outputs:
             summary.update(o.finish(self, end))
         summary["wall_time"] = self.elapsed()

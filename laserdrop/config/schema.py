@@ -126,6 +126,9 @@ SCHEMA: dict[str, Any] = {
                      extra=_sorted_times),
         "vtu": Key(True, bool, "write particles_NNNN.vtu per frame"),
         "render": Key(True, bool, "write images per frame (slice/profile/3D view)"),
+        "background": Key(True, bool, "write the frames (VTU, measures, images) in a second process while the "
+                          "stepping goes on (the same files; Taichi holds the GIL, so a thread could not); "
+                          "false: in the run's own process"),
     },
     "perturb": {
         "jitter": Key(0.0, F, "random displacement of every particle at t = 0, uniform in +-jitter x spacing per "

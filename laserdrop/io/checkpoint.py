@@ -38,7 +38,7 @@ FOLDER = "checkpoints"
 _NAME = re.compile(r"^checkpoint_(\d+)\.npz$")
 
 # Keys that may differ between a checkpoint and the resumed run (they do not change the physics).
-RESUME_FREE = ("checkpoint.", "output.dir", "output.render", "render.live", "render.animations",
+RESUME_FREE = ("checkpoint.", "output.dir", "output.render", "output.background", "render.live", "render.animations",
                "time.max_steps", "time.cfl")
 @dataclass
 class Checkpoint:

@@ -1,0 +1,80 @@
+"""The frame outputs in a worker process (``output.background``): the same files as in the run's own
+process, and what goes wrong in the worker (an error, its death) reaches the run as one clear error."""
+
+import json
+import os
+import signal
+import types
+
+import pytest
+from conftest import use_backend
+
+from laserdrop import scenes
+from laserdrop.app.output_worker import Background
+from laserdrop.app.runner import run
+from laserdrop.app.simulation import Simulation
+from laserdrop.errors import OutputError
+
+DROPLET = ["droplet.preset='custom'", "droplet.resolution=4.0", "time.end=2e-9", "output.frames=2",
+           "droplet.probe_time=1e-9"]
+OWN = {"run.log", "summary.json", "scene.toml"}  # times, and the key itself
+
+
+def test_background_writes_the_same_files_as_the_run_itself(tmp_path):
+    use_backend("cpu", "f64", threads=1)
+    for bg in ("true", "false"):
+        run(scenes.resolve({"scene": "droplet"}, DROPLET + [f"output.background={bg}"]), tmp_path / bg, quiet=True)
+    names = sorted(p.name for p in (tmp_path / "true").iterdir())
+    assert names == sorted(p.name for p in (tmp_path / "false").iterdir())
+    assert {"particles_0002.vtu", "timeline.csv", "probe_line.csv", "slice_0002.png", "slice.gif"} <= set(names)
+    for name in sorted(set(names) - OWN):
+        assert (tmp_path / "true" / name).read_bytes() == (tmp_path / "false" / name).read_bytes(), name
+    s_bg, s_fg = (json.loads((tmp_path / bg / "summary.json").read_text()) for bg in ("true", "false"))
+    assert s_bg["timeline"] == s_fg["timeline"] and s_bg["steps"] == s_fg["steps"]
+    assert s_bg["output_worker_time"] > 0 and "output_worker_time" not in s_fg
+    assert s_bg["output_time"] < s_bg["output_worker_time"]  # the run did not wait for all of it
+
+
+@pytest.fixture
+def tube(tmp_path):
+    """A small shock tube, and a stand-in for its run whose directory is ``tmp_path / 'run'``."""
+    use_backend("cpu", "f64", threads=1)
+    cfg = scenes.resolve({"scene": "shock_tube"}, ["tube.particles=100", "output.render=false"])
+    sim = Simulation(cfg)
+    (tmp_path / "run").mkdir()
+    return types.SimpleNamespace(dir=tmp_path / "run", cfg=cfg, sim=sim)
+
+
+def test_an_error_in_the_worker_is_raised_by_the_run(tube):
+    bad = tube.dir / "not_a_directory"
+    bad.write_text("")
+    tube.dir = bad  # every file of a frame goes below a regular file: the worker's writes fail
+    bg = Background(tube.cfg)
+    try:
+        bg.start(tube)
+        bg.frame(tube, 0, 0.0, tube.sim.fields())  # does not wait for the worker
+        with pytest.raises((OutputError, RuntimeError), match="not_a_directory"):
+            bg.finish(tube, tube.sim.fields())
+        with pytest.raises((OutputError, RuntimeError), match="not_a_directory"):  # and stays failed
+            bg.states()
+    finally:
+        bg.close()
+    assert bg.proc.poll() == 0
+
+
+def test_the_worker_ignores_ctrl_c_and_its_death_is_reported(tube):
+    bg = Background(tube.cfg)
+    try:
+        bg.start(tube)
+        os.kill(bg.proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group: the run handles it
+        os.kill(bg.proc.pid, signal.SIGTERM)
+        bg.frame(tube, 0, 0.0, tube.sim.fields())
+        assert set(bg.states()) == {"vtu", "timeline", "probe"}
+        assert (tube.dir / "particles_0000.vtu").is_file()
+        bg.proc.kill()
+        bg.proc.wait()
+        with pytest.raises(OutputError, match=r"the output worker \(pid \d+\) ended with exit code -9 before the run"):
+            bg.frame(tube, 1, 1e-9, tube.sim.fields())
+            bg.states()
+    finally:
+        bg.close()

@@ -14,8 +14,9 @@ files are the same, byte for byte.
 * The worker ignores SIGINT and SIGTERM (the run's process checkpoints and then closes it) and ends
   when its socket closes, so it never outlives the run.
 * An error in the worker stops its frame outputs; the run raises it at its next frame or at the
-  end: a :class:`~laserdrop.errors.LaserdropError` as itself, anything else as RuntimeError with the
-  worker's traceback.  Warnings of the worker are raised again in the run's process (run.log).
+  end: a :class:`~laserdrop.errors.LaserdropError` or OSError as itself, anything else as RuntimeError
+  with the worker's traceback.  The worker's warnings are raised again in the run's process, with
+  their file and line (so they reach run.log).
 """
 
 from __future__ import annotations
@@ -134,8 +135,8 @@ class Background(Output):
             self.wait += time.perf_counter() - t0 if block else 0.0
             self.pending -= 1
             self.busy += busy
-            for category, text in caught:
-                warnings.warn(text, getattr(builtins, category, UserWarning), stacklevel=2)
+            for category, text, filename, lineno in caught:
+                warnings.warn_explicit(text, getattr(builtins, category, UserWarning), filename, lineno)
             if not ok:
                 self.pending = 0
                 raise value
@@ -152,12 +153,14 @@ class Background(Output):
 # ---- the worker ---------------------------------------------------------------------------------
 
 def _portable(exc: BaseException) -> BaseException:
-    """The error to raise in the run's process: laserdrop's own as they are, the rest with the traceback."""
-    if isinstance(exc, LaserdropError) and type(exc) is getattr(errors, type(exc).__name__, None):
+    """The error to raise in the run's process: laserdrop's own and OSError (a full disk: one line from
+    the CLI) as they are, the rest as RuntimeError with the worker's traceback."""
+    own = isinstance(exc, LaserdropError) and type(exc) is getattr(errors, type(exc).__name__, None)
+    if own or isinstance(exc, OSError):
         try:
-            pickle.dumps(exc)
+            pickle.loads(pickle.dumps(exc))
             return exc
-        except Exception:
+        except Exception:  # noqa: BLE001 - not portable: sent as text below
             pass
     text = "".join(traceback.format_exception(exc))
     return RuntimeError(f"the output worker failed:\n{text}")
@@ -225,7 +228,8 @@ def serve(fd: int) -> None:
                     failed = value = _portable(exc)
         busy = time.perf_counter() - t0
         try:
-            conn.send((ok, value, busy, [(type(w.message).__name__, str(w.message)) for w in caught]))
+            shown = [(w.category.__name__, str(w.message), w.filename, w.lineno) for w in caught]
+            conn.send((ok, value, busy, shown))
         except OSError:
             break
     try:

@@ -158,7 +158,9 @@ def test_run_writes_run_log_with_warnings_and_never_overwrites(tmp_path, capsys,
 
     monkeypatch.setattr(ShockTube, "measure", noisy)
     monkeypatch.setattr(ShockTube, "notes", ["a test note from the scene"], raising=False)
-    argv = ["run", SCENE, "--out", str(out), "--no-render", *SMALL]
+    # the monkeypatches reach this process only: the frame outputs run here (test_output_worker.py
+    # checks the same for the worker)
+    argv = ["run", SCENE, "--out", str(out), "--no-render", *SMALL, "--set", "output.background=false"]
     with pytest.warns(UserWarning, match="a test warning at frame"):
         assert cli.main(argv) == 0
     assert "laserdrop: done:" in capsys.readouterr().out

@@ -5,16 +5,19 @@ import json
 import os
 import signal
 import types
+from pathlib import Path
 
 import pytest
 from conftest import use_backend
 
 from laserdrop import scenes
+from laserdrop.app import cli
 from laserdrop.app.output_worker import Background
 from laserdrop.app.runner import run
 from laserdrop.app.simulation import Simulation
 from laserdrop.errors import OutputError
 
+ROOT = Path(__file__).resolve().parents[2]
 DROPLET = ["droplet.preset='custom'", "droplet.resolution=4.0", "time.end=2e-9", "output.frames=2",
            "droplet.probe_time=1e-9"]
 OWN = {"run.log", "summary.json", "scene.toml"}  # times, and the key itself
@@ -53,9 +56,9 @@ def test_an_error_in_the_worker_is_raised_by_the_run(tube):
     try:
         bg.start(tube)
         bg.frame(tube, 0, 0.0, tube.sim.fields())  # does not wait for the worker
-        with pytest.raises((OutputError, RuntimeError), match="not_a_directory"):
+        with pytest.raises(NotADirectoryError, match="not_a_directory"):
             bg.finish(tube, tube.sim.fields())
-        with pytest.raises((OutputError, RuntimeError), match="not_a_directory"):  # and stays failed
+        with pytest.raises(NotADirectoryError, match="not_a_directory"):  # and stays failed
             bg.states()
     finally:
         bg.close()
@@ -78,3 +81,50 @@ def test_the_worker_ignores_ctrl_c_and_its_death_is_reported(tube):
             bg.states()
     finally:
         bg.close()
+
+
+WORKER_PATCH = '''
+import warnings
+from laserdrop.scenes.shock_tube import ShockTube
+
+_measure = ShockTube.measure
+
+
+def measure(self, index, t, fields):
+    warnings.warn(f"a worker warning at frame {index}", UserWarning)
+    if index == FAIL_AT:
+        raise OSError(28, "No space left on device", "timeline.csv")
+    return _measure(self, index, t, fields)
+
+
+ShockTube.measure = measure
+'''
+
+
+@pytest.mark.parametrize("fail_at", [-1, 1])
+def test_worker_warnings_reach_run_log_and_its_os_error_is_one_line(tmp_path, monkeypatch, capsys, fail_at):
+    """The worker's scene measure is patched through a ``sitecustomize`` that only the worker imports
+    (its PYTHONPATH): its warnings reach run.log with file and line, a full disk ends the run with one
+    line and exit code 2."""
+    use_backend("cpu", "f64")
+    site = tmp_path / "site"
+    site.mkdir()
+    text = f"FAIL_AT = {fail_at}\n{WORKER_PATCH}"
+    (site / "sitecustomize.py").write_text(text)
+    where = f"sitecustomize.py:{text.splitlines().index(WORKER_PATCH.splitlines()[8]) + 1}"  # the warn line
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(site), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    out = tmp_path / "run"
+    argv = ["run", str(ROOT / "scenes" / "shock_tube.toml"), "--out", str(out), "--no-render", "--quiet",
+            "--set", "tube.particles=100", "--set", "time.end=4e-9", "--set", "output.frames=2"]
+    with pytest.warns(UserWarning, match="a worker warning at frame 0"):
+        rc = cli.main(argv)
+    err = capsys.readouterr().err
+    log = (out / "run.log").read_text()
+    assert f"warning: UserWarning: a worker warning at frame 0 ({where})" in log
+    if fail_at < 0:
+        assert rc == 0 and "finished:" in log
+        summary = json.loads((out / "summary.json").read_text())
+        assert f"UserWarning: a worker warning at frame 2 ({where})" in summary["warnings"]
+    else:
+        assert rc == 2 and err.strip() == "laserdrop: error: timeline.csv: No space left on device", err
+        assert "error: OSError" in log and not (out / "summary.json").exists()

@@ -122,7 +122,8 @@ def test_without_opengl_the_run_leaves_the_3d_views_out_with_a_warning(tmp_path,
     monkeypatch.setattr(scene3d, "opengl_problem", lambda: "no libEGL (test)")
     use_backend("cpu", "f64")
     cfg = scenes.resolve({"scene": "droplet"}, [*SMALL[:2], "time.end=1e-9", "output.frames=1",
-                                                "output.vtu=false", "render.animations=false"])
+                                                "output.vtu=false", "render.animations=false",
+                                                "output.background=false"])  # the monkeypatch reaches here only
     with pytest.warns(RuntimeWarning, match="view3d, cavity3d are left out"):
         run(cfg, tmp_path / "run", quiet=True)
     d = tmp_path / "run"

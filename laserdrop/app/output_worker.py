@@ -41,7 +41,7 @@ import numpy as np
 
 from .. import errors
 from ..errors import LaserdropError, OutputError
-from .outputs import Output, frame_outputs
+from .outputs import Output, ProgressLine, frame_outputs
 
 MAX_PENDING = 2  # frames the worker may be behind before the run waits for it
 CHILD = "import sys; from laserdrop.app.output_worker import serve; serve(int(sys.argv[1]))"
@@ -237,3 +237,10 @@ def serve(fd: int) -> None:
     finally:
         conn.close()
         os._exit(0)  # the renderers' OpenGL contexts are released; skip the interpreter's teardown
+
+
+def run_outputs(cfg: dict[str, Any], quiet: bool) -> list[Output]:
+    """The outputs of a run of ``cfg``, in the order they are called: the progress line, then the
+    frame outputs, in a worker process with ``output.background``."""
+    out: list[Output] = [ProgressLine(cfg["time"]["end"], enabled=not quiet)]
+    return out + ([Background(cfg)] if cfg["output"]["background"] else frame_outputs(cfg))

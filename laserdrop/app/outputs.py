@@ -2,17 +2,16 @@
 
 Every output has the hooks ``start(run)``, ``frame(run, index, t, fields)``, ``step(run)`` and
 ``finish(run, fields) -> dict`` (entries for summary.json), and ``state()`` / ``load_state()`` with
-the JSON data a checkpoint keeps.  :func:`standard_outputs` gives the outputs of a run:
+the JSON data a checkpoint keeps.  :func:`frame_outputs` gives those that write files per frame:
 
 * :class:`VtuFrames` ``particles_NNNN.vtu`` and ``particles.pvd`` (ParaView opens the series);
 * :class:`Timeline` ``timeline.csv``: time, conservation totals and the scene's own measures;
 * :class:`Probe` the scene's line probe (``probe_line.csv`` and ``.png``) at its time;
 * :class:`Images` the scene's views per frame (:mod:`laserdrop.viz`) and their animations;
 * :class:`LiveImage` ``live.png``: the latest image, for watching a long run;
-* :class:`ProgressLine` the progress line on the terminal.
-With ``output.background`` all but the progress line run in a second process
-(:mod:`laserdrop.app.output_worker`) while the stepping goes on.  Checkpoints are the run's own
-business (:mod:`laserdrop.app.runner`).
+and :class:`ProgressLine` the progress line on the terminal.  With ``output.background`` the frame
+outputs run in a second process (:mod:`laserdrop.app.output_worker`) while the stepping goes on.
+Checkpoints are the run's own business (:mod:`laserdrop.app.runner`).
 """
 
 from __future__ import annotations
@@ -279,17 +278,4 @@ def frame_outputs(cfg: dict[str, Any]) -> list[Output]:
         out.append(images)
         if cfg.get("render", {}).get("live", False):
             out.append(LiveImage(images))
-    return out
-
-
-def standard_outputs(cfg: dict[str, Any], quiet: bool) -> list[Output]:
-    """The outputs of a run of ``cfg``, in the order they are called: the progress line, then the
-    frame outputs, in a worker process with ``output.background``."""
-    out: list[Output] = [ProgressLine(cfg["time"]["end"], enabled=not quiet)]
-    if cfg["output"].get("background", False):
-        from .output_worker import Background
-
-        out.append(Background(cfg))
-    else:
-        out += frame_outputs(cfg)
     return out

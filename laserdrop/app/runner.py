@@ -40,7 +40,8 @@ from ..io.rundir import clear, kept, prepare_run_dir
 from ..io.runlog import LOG, RunLog, capture_warnings, package_version
 from ..io.tables import write_json
 from ..scenes.base import output_times
-from .outputs import Output, standard_outputs
+from .output_worker import run_outputs
+from .outputs import Output
 from .simulation import Simulation
 
 
@@ -121,7 +122,7 @@ class Run:
                  command: str = ""):
         self.cfg, self.dir, self.log, self.stop, self.command = cfg, Path(run_dir), log, stop, command
         self.times = output_times(cfg)
-        self.outputs: list[Output] = standard_outputs(cfg, quiet)
+        self.outputs: list[Output] = run_outputs(cfg, quiet)
         self.ck = {"every_steps": 0, "every_minutes": 10.0, "keep": 2, **cfg.get("checkpoint", {})}
         self.sim: Simulation | None = None
         self.next_index = 0

@@ -24,6 +24,7 @@ from __future__ import annotations
 import builtins
 import os
 import pickle
+import resource
 import signal
 import socket
 import subprocess
@@ -77,8 +78,10 @@ class Background(Output):
         self.states_in = dict(states)
 
     def start(self, run) -> None:
+        """Set the worker's outputs up (it imports the renderers meanwhile: the run does not wait)."""
         view = {"dir": str(run.dir), "cfg": run.cfg, "scene": run.sim.scene, "initial": run.sim.initial}
-        self._call("setup", view, self.states_in)
+        self._send("setup", view, self.states_in)
+        self.pending += 1
 
     def frame(self, run, index, t, fields) -> None:
         self._collect(block=False)
@@ -197,6 +200,7 @@ class _Worker:
         out: dict[str, Any] = {}
         for o in self.outputs:
             out.update(o.finish(self.run, fields))
+        out["output_worker_peak_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
         return out
 
     def close(self) -> None:

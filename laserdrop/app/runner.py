@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import platform
+import resource
 import shutil
 import signal
 import sys
@@ -286,7 +287,7 @@ class Run:
             "processor": platform.processor() or platform.machine(), "python": sys.version.split()[0],
             "particles": sim.n, "steps": sim.steps, "sim_time": sim.t, "frames": len(self.times) + 1,
             "wall_time": self.elapsed(), "setup_time": self.setup_wall, "step_time": sim.step_wall,
-            "output_time": self.frame_wall,
+            "output_time": self.frame_wall, "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
             "particle_steps_per_second": sim.n * sim.steps / max(sim.step_wall, 1e-12),
             "pair_interactions_per_second": sim.pairs / max(sim.step_wall, 1e-12),
             "resumed_at_steps": self.resumes, "warnings": self.log.warnings,

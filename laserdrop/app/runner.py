@@ -2,7 +2,9 @@
 resume.
 
 :class:`Run` builds the simulation, calls its outputs (:mod:`laserdrop.app.outputs`) at every frame
-and step, and owns the checkpoints.  Nothing already on disk is lost:
+and step (the frame outputs in a worker process with ``output.background``:
+:mod:`laserdrop.app.output_worker`; a checkpoint waits for the frames before it), and owns the
+checkpoints.  Nothing already on disk is lost:
 
 * a non-empty run directory is refused unless ``overwrite`` or ``resume`` (:mod:`laserdrop.io.rundir`);
 * every file is written atomically;

@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import errors
 from ..errors import LaserdropError, OutputError
-from .outputs import Output, ProgressLine, frame_outputs
+from .outputs import Output, ProgressLine, frame_outputs, states_of
 
 MAX_PENDING = 2  # frames the worker may be behind before the run waits for it
 CHILD = "import sys; from laserdrop.app.output_worker import serve; serve(int(sys.argv[1]))"
@@ -55,7 +55,6 @@ class Background(Output):
     name = ""
 
     def __init__(self, cfg: dict[str, Any]):
-        self.cfg = cfg
         self.pending = 0
         self.busy = 0.0  # the worker's time on frames and finish [s]
         self.wait = 0.0  # the run's time waiting for the worker [s]
@@ -102,10 +101,11 @@ class Background(Output):
         """Let the worker write the frames it holds, then end it (also after an error)."""
         if self.proc.poll() is None:
             try:
-                self._send("close")
-                self.proc.wait()
-            except (OSError, EOFError):
+                self.conn.send(("close",))
+            except OSError:  # it has ended already
                 pass
+            try:
+                self.proc.wait()
             except BaseException:  # Ctrl-C while waiting: do not wait any more
                 self.proc.kill()
                 raise
@@ -148,7 +148,11 @@ class Background(Output):
         return result
 
     def _died(self) -> OutputError:
-        code = self.proc.wait()
+        try:
+            code = self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:  # its socket broke but it still runs
+            self.proc.kill()
+            code = self.proc.wait()
         return OutputError(f"the output worker (pid {self.proc.pid}) ended with exit code {code} before the run "
                            f"did; the frames it had not written are missing from the run directory")
 
@@ -190,10 +194,7 @@ class _Worker:
             o.frame(self.run, index, t, fields)
 
     def states(self) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for o in self.outputs:
-            out.update(o.states())
-        return out
+        return states_of(self.outputs)
 
     def finish(self, t: float, fields: dict[str, np.ndarray]) -> dict[str, Any]:
         self.run.sim.t = t

@@ -264,6 +264,15 @@ class ProgressLine(Output):
         self.progress.close()
 
 
+def states_of(outputs: list[Output]) -> dict[str, Any]:
+    """Every output's state by name, a checkpoint's ``outputs`` (a background worker first writes the
+    frames it still holds)."""
+    out: dict[str, Any] = {}
+    for o in outputs:
+        out.update(o.states())
+    return out
+
+
 def frame_outputs(cfg: dict[str, Any]) -> list[Output]:
     """The outputs of a run of ``cfg`` that write files per frame, in the order they are called (they
     read of the run only ``dir``, ``cfg``, ``sim.scene``, ``sim.initial`` and, at the end, ``sim.t``:

@@ -44,7 +44,7 @@ from ..io.runlog import LOG, RunLog, capture_warnings, package_version
 from ..io.tables import write_json
 from ..scenes.base import output_times
 from .output_worker import run_outputs
-from .outputs import Output
+from .outputs import Output, states_of
 from .simulation import Simulation
 
 
@@ -161,7 +161,7 @@ class Run:
             self._loop()
         except PhysicsError as exc:
             try:
-                self._output_states()  # the frames a background worker still holds are written first
+                states_of(self.outputs)  # the frames a background worker still holds are written first
             except Exception as worker:  # noqa: BLE001 - the physics error is the one to report
                 self.log.warning(f"the frame outputs failed too: {worker}")
             raise PhysicsError(f"{exc}; {kept(self.dir, self.next_index)}") from exc
@@ -253,13 +253,6 @@ class Run:
     def elapsed(self) -> float:
         return self.wall_before + time.perf_counter() - self.wall0
 
-    def _output_states(self) -> dict[str, Any]:
-        """Every output's state by name (waits for the frames a background worker still holds)."""
-        out: dict[str, Any] = {}
-        for o in self.outputs:
-            out.update(o.states())
-        return out
-
     def checkpoint(self, reason: str) -> Path:
         """Write a checkpoint of the current (watchdog-checked) state and every output's state."""
         self.sim.stable_dt()  # the watchdog: never checkpoint an invalid state
@@ -269,7 +262,7 @@ class Run:
         meta.update({"next_index": self.next_index, "tot0": self.tot0, "wall_time": self.elapsed(),
                      "cfg": self.cfg, "arch": b.arch, "precision": b.precision, "threads": b.threads,
                      "particles": self.sim.n, "resumes": self.resumes, "scene_state": self.sim.scene.state(),
-                     "outputs": self._output_states()})
+                     "outputs": states_of(self.outputs)})
         path = checkpoint.save(self.dir, st["arrays"], meta, keep=self.ck["keep"])
         self.last_checkpoint = time.monotonic()
         self.log.write(f"checkpoint ({reason}): step {self.sim.steps}, t={self.sim.t:.6g} s, "

@@ -40,7 +40,6 @@ from typing import Any
 
 import numpy as np
 
-from .. import errors
 from ..errors import LaserdropError, OutputError
 from .outputs import Output, ProgressLine, frame_outputs, states_of
 
@@ -162,8 +161,7 @@ class Background(Output):
 def _portable(exc: BaseException) -> BaseException:
     """The error to raise in the run's process: laserdrop's own and OSError (a full disk: one line from
     the CLI) as they are, the rest as RuntimeError with the worker's traceback."""
-    own = isinstance(exc, LaserdropError) and type(exc) is getattr(errors, type(exc).__name__, None)
-    if own or isinstance(exc, OSError):
+    if isinstance(exc, (LaserdropError, OSError)):
         try:
             pickle.loads(pickle.dumps(exc))
             return exc

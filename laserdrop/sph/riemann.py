@@ -187,70 +187,72 @@ def adaptive(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
     if ti.static(eos.p_floor + eos.B < 1e-3 * eos.B):  # no cut-off: keep p + B > 0
         q_l = ti.max(q_l, 1e-6 * B)
         q_r = ti.max(q_r, 1e-6 * B)
-    inv = n / (rho_l * rho_r)
     iq = (1.0 / n) / (q_l * q_r)  # 1 / c_K = c_K rho_K / (n (p_K + B)) = c_K rho_K (p_other + B) iq
-    cl = ti.sqrt(q_l * rho_r * inv)
-    cr = ti.sqrt(q_r * rho_l * inv)
-    # TRRS: u_L - a (c* - c_L) = u_R + a (c* - c_R) (Riemann invariants u +- 2 c / (n - 1)), with
-    # d_K = c* - c_K formed from differences so that equal states give exactly zero jumps
     dudt = u_l - u_r
-    du = 0.25 * (n - 1.0) * dudt
-    hd = 0.5 * (cr - cl)
-    c0 = 0.5 * (cl + cr) + du
-    ic2 = 1.0 / (c0 * c0)
-    d_l = du + hd
-    d_r = du - hd
-    y_l = d_l * cl * (rho_l * q_r * iq)
-    y_r = d_r * cr * (rho_r * q_l * iq)
-    # p + B at c0 on the Tait curve of the side nearer the star state (xi closer to 1)
-    y_k, q_k = y_r, q_r
-    if ti.abs(y_l) <= ti.abs(y_r):
-        y_k, q_k = y_l, q_l
-    e_k = ti.sqrt(ti.max(1.0 + y_k, 0.1)) - 1.0  # (xi < 0.1: vacuum side, p* is clipped)
-    pk = q_k + (n * q_k * y_k) * _poly7(wc, e_k)
-    # f_K(c0) = d_K (a + y^2 / Q) and df_K/dc = a + y^2 (3 Q - y Q') / Q^2, 3 Q - y Q' = 3 q0 + 2 q1 y
-    # + q2 y^2; y clamped at 0 (rarefactions: f = a d_K, slope a, exact)
-    yl = ti.max(y_l, 0.0)
-    yr = ti.max(y_r, 0.0)
-    sl = yl * yl
-    sr = yr * yr
-    ql_ = (qc[0] + qc[1] * yl) + sl * (qc[2] + qc[3] * yl)
-    qr_ = (qc[0] + qc[1] * yr) + sr * (qc[2] + qc[3] * yr)
-    gl = sl * ((3.0 * qc[0] + 2.0 * qc[1] * yl) + qc[2] * sl) * (qr_ * qr_)  # (T_L - a) P^2
-    gr = sr * ((3.0 * qc[0] + 2.0 * qc[1] * yr) + qc[2] * sr) * (ql_ * ql_)
-    pp = ql_ * qr_  # P = Q_L Q_R
-    nfl = d_l * sl * qr_  # (f_L - a d_L) P
-    nfr = d_r * sr * ql_
-    # one Newton step on G(c) = f_L + f_R + u_R - u_L, where G(c0) = -(nfl + nfr) / P by the TRRS
-    # (z = 0 when both waves are rarefactions: the TRRS is then exact)
-    den = ti.max(c0, 1e-3 * (cl + cr)) * ((2.0 * a) * (pp * pp) + (gl + gr))  # P^2 c0 dG/dc
-    z = ti.max(-(nfl + nfr) * pp / den, -0.5)  # dc / c0
-    ip = 1.0 / pp
-    # u* = (u_L + u_R + f_R(c1) - f_L(c1)) / 2 with f_K(c1) = f_K(c0) + (df_K/dc) c0 z
-    u_n = (0.5 * (u_l + u_r) - a * hd + 0.5 * (nfr - nfl) * ip) + (0.5 * (gr - gl) * ip * ip * c0) * z
-    # along the Tait curve from c0 to c1 = c0 (1 + z): p + B ~ (1 + z)^(2 + a), rho ~ (1 + z)^a
-    # (rho = n (p + B) / c^2; at the floor rho(p_floor))
-    z2 = z * z
-    rk = n * pk * ic2
-    p_n = ti.max(((pk - B) + (pk * bp[0]) * z) + z2 * ((pk * bp[1]) + (pk * bp[2]) * z), eos.p_floor)
-    rho_n = ti.max((rk + (rk * br[0]) * z) + z2 * ((rk * br[1]) + (rk * br[2]) * z), rho_fl)
-    # wave speeds: a shock moves at S_K = u_K -+ Q_K / rho_K = u_K -+ c_K Phi(y_K) (mass conservation
-    # across it with the Rankine-Hugoniot mass flux), Phi at c1 to first order in z; a rarefaction
-    # at its head u_K -+ c_K (Phi(0) = 1)
-    s_l = ti.min((u_l - cl * (1.0 + yl * (mc[0] + yl * (mc[1] + mc[2] * yl))))
-                 - (cl * (1.0 + yl) * (mc[0] + yl * (2.0 * mc[1] + 3.0 * mc[2] * yl)) if y_l > 0.0 else 0.0) * z,
-                 u_n)
-    s_r = ti.max((u_r + cr * (1.0 + yr * (mc[0] + yr * (mc[1] + mc[2] * yr))))
-                 + (cr * (1.0 + yr) * (mc[0] + yr * (2.0 * mc[1] + 3.0 * mc[2] * yr)) if y_r > 0.0 else 0.0) * z,
-                 u_n)
-    out = ti.Vector([rho_n, u_n, p_n, s_l, s_r])
-    # weak jumps and cavitated sides: the acoustic star state
+    # weak jumps and cavitated sides: the acoustic star state.  The strong-jump solution below is
+    # only evaluated where it is used (a branch, not a select: the pair loop runs as scalar code on
+    # cpu, and most pairs are weak)
     eps = (ti.abs(p_l - p_r) + 0.5 * (rho_l * c_l + rho_r * c_r) * ti.abs(dudt)) * iq * ti.max(q_l, q_r)
     weak = eps < ti.static(ADAPTIVE_EPS)
     if ti.static(c_fl > 0.0):
         weak = weak or ti.min(c_l, c_r) < ti.static(CAVITATED_C * c_fl)
-    if weak:
-        out = _linearised(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r, 1.0)
+    out = _linearised(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r, 1.0)
+    if not weak:
+        inv = n / (rho_l * rho_r)
+        cl = ti.sqrt(q_l * rho_r * inv)
+        cr = ti.sqrt(q_r * rho_l * inv)
+        # TRRS: u_L - a (c* - c_L) = u_R + a (c* - c_R) (Riemann invariants u +- 2 c / (n - 1)), with
+        # d_K = c* - c_K formed from differences so that equal states give exactly zero jumps
+        du = 0.25 * (n - 1.0) * dudt
+        hd = 0.5 * (cr - cl)
+        c0 = 0.5 * (cl + cr) + du
+        ic2 = 1.0 / (c0 * c0)
+        d_l = du + hd
+        d_r = du - hd
+        y_l = d_l * cl * (rho_l * q_r * iq)
+        y_r = d_r * cr * (rho_r * q_l * iq)
+        # p + B at c0 on the Tait curve of the side nearer the star state (xi closer to 1)
+        y_k, q_k = y_r, q_r
+        if ti.abs(y_l) <= ti.abs(y_r):
+            y_k, q_k = y_l, q_l
+        e_k = ti.sqrt(ti.max(1.0 + y_k, 0.1)) - 1.0  # (xi < 0.1: vacuum side, p* is clipped)
+        pk = q_k + (n * q_k * y_k) * _poly7(wc, e_k)
+        # f_K(c0) = d_K (a + y^2 / Q) and df_K/dc = a + y^2 (3 Q - y Q') / Q^2, 3 Q - y Q' = 3 q0 + 2 q1 y
+        # + q2 y^2; y clamped at 0 (rarefactions: f = a d_K, slope a, exact)
+        yl = ti.max(y_l, 0.0)
+        yr = ti.max(y_r, 0.0)
+        sl = yl * yl
+        sr = yr * yr
+        ql_ = (qc[0] + qc[1] * yl) + sl * (qc[2] + qc[3] * yl)
+        qr_ = (qc[0] + qc[1] * yr) + sr * (qc[2] + qc[3] * yr)
+        gl = sl * ((3.0 * qc[0] + 2.0 * qc[1] * yl) + qc[2] * sl) * (qr_ * qr_)  # (T_L - a) P^2
+        gr = sr * ((3.0 * qc[0] + 2.0 * qc[1] * yr) + qc[2] * sr) * (ql_ * ql_)
+        pp = ql_ * qr_  # P = Q_L Q_R
+        nfl = d_l * sl * qr_  # (f_L - a d_L) P
+        nfr = d_r * sr * ql_
+        # one Newton step on G(c) = f_L + f_R + u_R - u_L, where G(c0) = -(nfl + nfr) / P by the TRRS
+        # (z = 0 when both waves are rarefactions: the TRRS is then exact)
+        den = ti.max(c0, 1e-3 * (cl + cr)) * ((2.0 * a) * (pp * pp) + (gl + gr))  # P^2 c0 dG/dc
+        z = ti.max(-(nfl + nfr) * pp / den, -0.5)  # dc / c0
+        ip = 1.0 / pp
+        # u* = (u_L + u_R + f_R(c1) - f_L(c1)) / 2 with f_K(c1) = f_K(c0) + (df_K/dc) c0 z
+        u_n = (0.5 * (u_l + u_r) - a * hd + 0.5 * (nfr - nfl) * ip) + (0.5 * (gr - gl) * ip * ip * c0) * z
+        # along the Tait curve from c0 to c1 = c0 (1 + z): p + B ~ (1 + z)^(2 + a), rho ~ (1 + z)^a
+        # (rho = n (p + B) / c^2; at the floor rho(p_floor))
+        z2 = z * z
+        rk = n * pk * ic2
+        p_n = ti.max(((pk - B) + (pk * bp[0]) * z) + z2 * ((pk * bp[1]) + (pk * bp[2]) * z), eos.p_floor)
+        rho_n = ti.max((rk + (rk * br[0]) * z) + z2 * ((rk * br[1]) + (rk * br[2]) * z), rho_fl)
+        # wave speeds: a shock moves at S_K = u_K -+ Q_K / rho_K = u_K -+ c_K Phi(y_K) (mass conservation
+        # across it with the Rankine-Hugoniot mass flux), Phi at c1 to first order in z; a rarefaction
+        # at its head u_K -+ c_K (Phi(0) = 1)
+        s_l = ti.min((u_l - cl * (1.0 + yl * (mc[0] + yl * (mc[1] + mc[2] * yl))))
+                     - (cl * (1.0 + yl) * (mc[0] + yl * (2.0 * mc[1] + 3.0 * mc[2] * yl)) if y_l > 0.0 else 0.0) * z,
+                     u_n)
+        s_r = ti.max((u_r + cr * (1.0 + yr * (mc[0] + yr * (mc[1] + mc[2] * yr))))
+                     + (cr * (1.0 + yr) * (mc[0] + yr * (2.0 * mc[1] + 3.0 * mc[2] * yr)) if y_r > 0.0 else 0.0) * z,
+                     u_n)
+        out = ti.Vector([rho_n, u_n, p_n, s_l, s_r])
     return out
 
 

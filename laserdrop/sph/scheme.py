@@ -167,26 +167,22 @@ class SPHALE:
                 gp_j, gu_j = self._grads(j)
                 swap = j < i
                 sgn = -1.0 if swap else 1.0
-                x_a, x_b = ti.select(swap, x_j, x_i), ti.select(swap, x_i, x_j)
-                d = x_b - x_a
+                d_ij = x_j - x_i  # with swap, d = x_i - x_j = -d_ij bitwise (so are r, e and the midpoint)
+                d = ti.select(swap, -d_ij, d_ij)
                 r = d.norm()
                 e = d / r
-                h_a, h_b = ti.select(swap, h_j, h_i), ti.select(swap, h_i, h_j)
-                coef = -self.kernel.dw(r, 0.5 * (h_a + h_b)) * ps.w[j]  # w_j |grad W|
-                p_a, p_b = ti.select(swap, p_j, p_i), ti.select(swap, p_i, p_j)
-                u_a, u_b = ti.select(swap, u_j, u_i), ti.select(swap, u_i, u_j)
-                rho_a, rho_b = ti.select(swap, rho_j, rho_i), ti.select(swap, rho_i, rho_j)
-                c_a, c_b = ti.select(swap, c_j, c_i), ti.select(swap, c_i, c_j)
-                s_l, u_l = self._reconstruct(0.5 * d, p_a, u_a, rho_a, c_a, ti.select(swap, gp_j, gp_i),
-                                             ti.select(swap, gu_j, gu_i), p_b, u_b, rho_b)
-                s_r, u_r = self._reconstruct(-0.5 * d, p_b, u_b, rho_b, c_b, ti.select(swap, gp_i, gp_j),
-                                             ti.select(swap, gu_i, gu_j), p_a, u_a, rho_a)
+                coef = -self.kernel.dw(r, 0.5 * (h_i + h_j)) * ps.w[j]  # w_j |grad W| (sums commute bitwise)
+                # each side extrapolated towards the other, then ordered: a (left) is the lower index
+                s_i, v_i = self._reconstruct(0.5 * d_ij, p_i, u_i, rho_i, c_i, gp_i, gu_i, p_j, u_j, rho_j)
+                s_j, v_j = self._reconstruct(-0.5 * d_ij, p_j, u_j, rho_j, c_j, gp_j, gu_j, p_i, u_i, rho_i)
+                s_l, s_r = ti.select(swap, s_j, s_i), ti.select(swap, s_i, s_j)
+                u_l, u_r = ti.select(swap, v_j, v_i), ti.select(swap, v_i, v_j)
                 rho_l, p_l, c_l = s_l[0], s_l[1], s_l[2]
                 rho_r, p_r, c_r = s_r[0], s_r[1], s_r[2]
                 un_l = u_l.dot(e)
                 un_r = u_r.dot(e)
                 # the interface moves with the transport velocity
-                s = 0.5 * (ti.select(swap, u0_j, u0_i) + ti.select(swap, u0_i, u0_j)).dot(e)
+                s = 0.5 * (u0_i + u0_j).dot(e)
                 star = self.riemann(eos, rho_l, un_l, p_l, c_l, rho_r, un_r, p_r, c_r)
                 st = interface_state(star, s, rho_l, un_l, p_l, rho_r, un_r, p_r)
                 # mass flux with the donor (upwind) face density (positivity of rho in dilute regions)
@@ -196,7 +192,7 @@ class SPHALE:
                 # pressure above the cut-off towards a liquid neighbour (which drained it to negative
                 # mass at the finer preset), and a face test at a cavity wall that is still liquid
                 # stops its own mass flux (the -50 MPa cavity 14% too narrow at 250 ns)
-                if ti.min(ti.select(swap, pc_j, pc_i), ti.select(swap, pc_i, pc_j)) <= eos.p_floor:
+                if ti.min(pc_i, pc_j) <= eos.p_floor:
                     mf = 0.0
                 ut = u_r - un_r * e
                 if mf >= 0.0:

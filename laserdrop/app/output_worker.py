@@ -7,9 +7,8 @@ process that stands for all the frame outputs (:func:`~laserdrop.app.outputs.fra
 live in the worker (:func:`serve`) and do there exactly what they do in the run's own process: the
 files are the same, byte for byte.
 
-* Frames are sent (the fields are copied through a socket, which a thread of the worker empties as
-  they come) and the stepping goes on; at most ``MAX_PENDING`` frames wait in the worker, then the
-  run waits for it (memory stays bounded).
+* Frames are sent (the fields are copied through a socket) and the stepping goes on; at most
+  ``MAX_PENDING`` frames wait in the worker, then the run waits for it (memory stays bounded).
 * A checkpoint asks for the outputs' state, which waits for the frames before it: the checkpoint
   never holds a state that the files on disk do not have yet.  ``finish`` waits for every frame.
 * The worker ignores SIGINT and SIGTERM (the run's process checkpoints and then closes it) and ends
@@ -25,7 +24,6 @@ from __future__ import annotations
 import builtins
 import os
 import pickle
-import queue
 import resource
 import signal
 import socket
@@ -209,34 +207,20 @@ class _Worker:
             o.close()
 
 
-def _read(conn: Connection, inbox: queue.Queue) -> None:
-    """Take the run's messages off the socket as they come (``None`` when it closes).  A frame is larger
-    than the socket's buffer: read only between frames, its send would hold the run until the frame
-    before it was done (measured: 2.2 s of the default droplet's run blocked in sends)."""
-    while True:
-        try:
-            msg = conn.recv()
-        except (EOFError, OSError):
-            msg = None
-        inbox.put(msg)
-        if msg is None or msg[0] == "close":
-            return
-
-
 def serve(fd: int) -> None:
     """Main of the worker process: answer the run's messages on the socket ``fd`` until it closes."""
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
     conn = Connection(fd)
-    inbox: queue.Queue = queue.Queue()
-    threading.Thread(target=_read, args=(conn, inbox), daemon=True).start()
     worker = _Worker()
     failed: BaseException | None = None
     while True:
-        msg = inbox.get()
-        if msg is None or msg[0] == "close":
+        try:
+            op, *args = conn.recv()
+        except (EOFError, OSError):
             break
-        op, *args = msg
+        if op == "close":
+            break
         t0 = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             ok, value = False, failed

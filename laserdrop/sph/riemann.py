@@ -12,7 +12,8 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
   solution and one Newton step on the Tait wave curves, with fitted shock curves (tait_fits.py) so
   that the pair loop needs no pow/log/exp.  Within 0.5% of ``exact`` for jumps up to 125 GPa and
   +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4).  Cost on the default droplet's
-  flux pass (2-core VM, where one process to the next scatters by up to 1.5x): 1.0-1.9x acoustic;
+  flux pass at 20 ns, both solvers timed in one process on one state (``python bench/flux_ab.py``):
+  1.30x acoustic with 2 threads, 1.32x with one (across processes this VM scatters by up to 1.5x);
   6.8% of its pair entries are strong at t = 0, 24% after 3 steps.  Two passes (every pair with the
   acoustic solver, the strong ones again) measured 1.5x slower than one and were not kept.
 - ``exact`` (:func:`newton`): Newton iterations on f_L(p) + f_R(p) + u_R - u_L = 0 with the Tait shock

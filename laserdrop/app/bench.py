@@ -12,6 +12,9 @@ both sides), compile time and an error.  Timings are taken after ``ti.sync()``; 
   floor of any pair loop); in the full mode each preset is also run to the probe time (9 ns) and its
   error is the L1 difference of the line probe against the finest preset run.
 
+A case whose run stops (the watchdog's PhysicsError) stays in the tables as a row marked ``FAILED``
+with the message, without numbers, and the bench goes on.
+
 Writes ``bench.csv``, ``bench.json``, ``bench.md``, ``speed_vs_error.png`` (error against wall time,
 one marker per configuration, the Pareto front drawn) and, with several archs, ``backends.md``.
 """
@@ -28,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from .. import backend, scenes
-from ..errors import BackendError
+from ..errors import BackendError, PhysicsError
 from ..io import tables
 from ..viz.charts import Series, line_chart
 from .simulation import Simulation
@@ -73,6 +76,16 @@ def _base_row(sim: Simulation, case: str) -> dict[str, Any]:
     sch = sim.cfg["scheme"]
     return {"case": case, "arch": b.arch, "device": device_name(b.arch), "precision": b.precision,
             "threads": b.threads, "particles": sim.n, "order": sch["order"], "riemann": sch["riemann"]}
+
+
+def _failed_row(case: str, n: int, order: str, riemann: str, exc: Exception) -> dict[str, Any]:
+    """The row of a case whose run stopped (the watchdog's message as its error name, no numbers)."""
+    b = backend.current()
+    nan = float("nan")
+    return {"case": case, "arch": b.arch, "device": device_name(b.arch), "precision": b.precision,
+            "threads": b.threads, "particles": n, "order": order, "riemann": riemann, "steps": 0, "wall_s": nan,
+            "particle_steps_per_s": nan, "pair_interactions_per_s": nan, "compile_s": nan, "error": nan,
+            "error_name": f"FAILED: {exc}"}
 
 
 def _first_and_steady(sim: Simulation, t_end: float) -> tuple[float, float]:
@@ -193,7 +206,12 @@ def _cases(plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, np.nda
             for riemann in plan["riemann"]:
                 if riemann == "exact" and n > 2000:
                     continue  # the iterative solver is for reference: small cases only
-                row, rho = tube_row(n, order, riemann)
+                try:
+                    row, rho = tube_row(n, order, riemann)
+                except PhysicsError as exc:  # one case that goes wrong is a result, not the end of the bench
+                    rows.append(_failed_row(f"shock_tube_{n}", n, order, riemann, exc))
+                    print(f"  shock_tube_{n:<8d} {order:8s} {riemann:9s} {rows[-1]['precision']}  FAILED: {exc}")
+                    continue
                 rows.append(row)
                 results[f"{row['case']}/{order}/{riemann}"] = rho
                 print(f"  {row['case']:18s} {order:8s} {riemann:9s} {row['precision']}  "

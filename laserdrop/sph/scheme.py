@@ -38,6 +38,10 @@ from .riemann import RIEMANN, interface_state
 from .transport import Transport
 
 ORDERS = ("godunov", "muscl")
+# two particles at one position (r = 0: seen in f32, where a 1D tube's disordered free end put two
+# particles on the same float) interact with nothing: the kernel gradient is 0 there, and 1 / max(r,
+# R_TINY) keeps 0 / 0 out of it; every real distance is far above it (a normal number in f32 too)
+R_TINY = 1e-30
 
 
 @ti.data_oriented
@@ -84,7 +88,8 @@ class SPHALE:
                 j = nl.nbr[i, k]
                 d = ps.x[j] - xi
                 r = d.norm()
-                gw = -self.kernel.dw(r, 0.5 * (ps.h[i] + ps.h[j])) * ps.w[j] / r  # grad_i W = gw * d
+                # grad_i W = gw * d; r > 0 in every real case, and a coincident pair (r = 0: dw = 0) gives 0
+                gw = -self.kernel.dw(r, 0.5 * (ps.h[i] + ps.h[j])) * ps.w[j] / ti.max(r, R_TINY)
                 a += gw * d.outer_product(d)
                 if ti.static(self.muscl):
                     g_p += gw * (ps.p[j] - ps.p[i]) * d
@@ -170,7 +175,7 @@ class SPHALE:
                 d_ij = x_j - x_i  # with swap, d = x_i - x_j = -d_ij bitwise (so are r, e and the midpoint)
                 d = ti.select(swap, -d_ij, d_ij)
                 r = d.norm()
-                e = d / r
+                e = d / ti.max(r, R_TINY)  # a coincident pair: e = 0 and coef = 0, no flux
                 coef = -self.kernel.dw(r, 0.5 * (h_i + h_j)) * ps.w[j]  # w_j |grad W| (sums commute bitwise)
                 # each side extrapolated towards the other, then ordered: a (left) is the lower index
                 s_i, v_i = self._reconstruct(0.5 * d_ij, p_i, u_i, rho_i, c_i, gp_i, gu_i, p_j, u_j, rho_j)

@@ -1,4 +1,4 @@
-"""The pair flux of the SPH-ALE scheme is antisymmetric bitwise: F_ji = -F_ij.
+"""The pair flux of the SPH-ALE scheme is antisymmetric bitwise: F_ji = -F_ij; coincident particles.
 
 Two particles of equal volume and smoothing length, with random states, gradients and transport
 velocities (strong and weak jumps, cavitated sides): the mass and momentum rates of the two are
@@ -19,6 +19,7 @@ from laserdrop.sph.eos_funcs import TaitFuncs
 from laserdrop.sph.neighbors import NeighborList
 from laserdrop.sph.particles import ParticleSet
 from laserdrop.sph.scheme import SPHALE
+from laserdrop.sph.transport import Transport
 
 TRIALS = 60
 
@@ -56,3 +57,32 @@ def test_pair_flux_is_antisymmetric_bitwise(arch, order, riemann):
         assert dm[0] == -dm[1], f"trial {trial}: dm {dm}"
         assert np.array_equal(dmom[0], -dmom[1]), f"trial {trial}: dmom {dmom}"
         assert np.any(dmom != 0.0)
+
+
+@pytest.mark.parametrize("arch", ["cpu", "vulkan"])
+def test_coincident_particles_give_finite_rates(arch):
+    """Two particles on one position (an f32 tube's disordered free end did this: 0 / 0 in the kernel
+    gradient made the run stop with NaN) interact with nothing; the rest stays finite and conserved."""
+    use_backend(arch, "f64" if arch == "cpu" else "f32")
+    eos = Tait.from_config(schema.defaults(schema.SCHEMA)["eos"])
+    funcs = TaitFuncs(eos)
+    ps = ParticleSet(3, 3)
+    nl = NeighborList(3, 3, 8)
+    transport = Transport(ps, funcs, nl, 1.0, 1.0, "normalised", True)
+    scheme = SPHALE(ps, funcs, kernels.make("cubic_spline", 3), nl, "adaptive", "van_albada", "muscl", transport)
+    dx, h = 1e-6, 1.3e-6
+    x = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.7 * h, 0.2 * h, 0.0]])
+    rho = eos.density(np.array([1e9, 1e9, 0.0]))
+    u = np.array([[10.0, 0.0, 0.0], [10.0, 0.0, 0.0], [-5.0, 3.0, 0.0]])
+    ps.set_state(x, np.full(3, dx**3), rho, u, np.full(3, h))
+    scheme.primitives()
+    scheme.rhs(1e-12)
+    dm, dmom, dw = ps.dm.to_numpy(), ps.dmom.to_numpy(), ps.dw.to_numpy()
+    assert nl.count.to_numpy().tolist() == [2, 2, 2]
+    for name, v in (("dm", dm), ("dmom", dmom), ("dw", dw), ("u0", ps.u0.to_numpy()),
+                    ("grad_p", ps.grad_p.to_numpy())):
+        assert np.all(np.isfinite(v)), f"{name} = {v}"
+    assert dm[0] == dm[1] and np.array_equal(dmom[0], dmom[1])  # each sees particle 2 alike, the other not
+    assert dm[2] != 0.0
+    assert abs(dm.sum()) <= 1e-12 * np.abs(dm).max()
+    assert np.abs(dmom.sum(axis=0)).max() <= 1e-12 * np.abs(dmom).max()

@@ -1,0 +1,31 @@
+"""``laserdrop bench`` keeps going past a case that fails, and says so in its tables."""
+
+import numpy as np
+from conftest import use_backend
+
+from laserdrop.app import bench
+from laserdrop.errors import PhysicsError
+
+
+def test_a_failed_case_is_a_row_and_the_bench_goes_on(tmp_path, monkeypatch):
+    use_backend("cpu", "f64")
+    plan = {"counts": [100], "orders": ["godunov"], "riemann": ["exact", "acoustic"], "precisions": ["f64"],
+            "presets": [], "steps": 0, "probes": [], "to_end": []}
+    real = bench.tube_row
+
+    def tube_row(n, order, riemann):
+        if riemann == "exact":
+            raise PhysicsError("invalid state at step 3, t=1e-09 s: particle 2 has density nan")
+        return real(n, order, riemann)
+
+    monkeypatch.setattr(bench, "tube_row", tube_row)
+    rows, results = bench._cases(plan)
+    assert [r["riemann"] for r in rows] == ["exact", "acoustic"]
+    assert rows[0]["error_name"].startswith("FAILED: invalid state at step 3")
+    assert np.isnan(rows[0]["wall_s"]) and np.isnan(rows[0]["error"])
+    assert np.isfinite(rows[1]["error"]) and rows[1]["steps"] > 0
+    assert list(results) == ["shock_tube_100/godunov/acoustic"]
+    bench._write(tmp_path, rows, results, ["cpu"])
+    assert "FAILED: invalid state at step 3" in (tmp_path / "bench.md").read_text()
+    assert "FAILED" in (tmp_path / "bench.csv").read_text()
+    assert (tmp_path / "speed_vs_error.png").stat().st_size > 0

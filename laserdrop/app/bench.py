@@ -15,8 +15,10 @@ both sides), compile time and an error.  Timings are taken after ``ti.sync()``; 
 A case whose run stops (the watchdog's PhysicsError) stays in the tables as a row marked ``FAILED``
 with the message, without numbers, and the bench goes on.
 
-Writes ``bench.csv``, ``bench.json``, ``bench.md``, ``speed_vs_error.png`` (error against wall time,
-one marker per configuration, the Pareto front drawn) and, with several archs, ``backends.md``.
+Writes ``bench.csv``, ``bench.json``, ``bench.md``, ``speed_vs_error.png`` (the shock tube's error
+against wall time, one marker per configuration, the Pareto front drawn), in the full mode also
+``speed_vs_error_droplet.png`` (the presets' probe error, the finest run being the reference), and,
+with several archs, ``backends.md``.
 """
 
 from __future__ import annotations
@@ -323,13 +325,19 @@ def _write(out: Path, rows: list[dict[str, Any]], results, archs: list[str]) -> 
         (out / "backends.md").write_text(table)
         md += ["", "backends:", "", table]
     (out / "bench.md").write_text("\n".join(md))
-    series = []
-    for arch in archs:
-        for prec, fmt_ in (("f64", "o"), ("f32", "s")):
-            sel = [r for r in rows if r["arch"] == arch and r["precision"] == prec and np.isfinite(r["error"])]
-            if sel:
-                series.append(Series([r["wall_s"] for r in sel], [r["error"] for r in sel], f"{arch} {prec}", fmt_))
-    if series:
-        line_chart(out / "speed_vs_error.png", series, "wall time [s] (after compilation)", "error",
-                   "speed against error (one marker per configuration)", logx=True, logy=True, pareto=True)
+    # one chart per error measure (the tube's L1 density, the droplet's probe): a Pareto front across
+    # different measures would mean nothing; the reference run itself (error 0) is no point on it
+    for family, name in (("shock_tube", "speed_vs_error.png"), ("droplet", "speed_vs_error_droplet.png")):
+        fam = [r for r in rows if r["case"].startswith(family) and np.isfinite(r["error"]) and r["error"] > 0]
+        series = []
+        for arch in archs:
+            for prec, fmt_ in (("f64", "o"), ("f32", "s")):
+                sel = [r for r in fam if r["arch"] == arch and r["precision"] == prec]
+                if sel:
+                    series.append(Series([r["wall_s"] for r in sel], [r["error"] for r in sel], f"{arch} {prec}",
+                                         fmt_))
+        if series:
+            line_chart(out / name, series, "wall time [s] (after compilation)", fam[0]["error_name"],
+                       f"{family.replace('_', ' ')}: speed against error (one marker per configuration)",
+                       logx=True, logy=True, pareto=True)
     print("\n".join(md))

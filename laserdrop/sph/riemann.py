@@ -192,9 +192,9 @@ def adaptive(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
     dudt = u_l - u_r
     # weak jumps and cavitated sides: the acoustic star state.  The strong-jump solution below is
     # only evaluated where it is used (a branch, not a select: the pair loop runs as scalar code on
-    # cpu; flux pass on the 20 ns droplet state 57.8 -> 51.8 ms on one thread together with the
-    # scheme's reconstruction order, bench/flux_ab.py).  Its code slows the weak pairs too: with every
-    # pair weak the pass takes 51 ms against 40 ms with ``acoustic``.
+    # cpu; together with the scheme's reconstruction order the flux pass of the 20 ns droplet went
+    # 63.9 -> 55.7 ms on one thread, ``python bench/flux_ab.py 7bdf892 - 1``).  Its code slows the weak
+    # pairs too: with every pair forced weak the pass takes 51 ms against 40 ms with ``acoustic``.
     eps = (ti.abs(p_l - p_r) + 0.5 * (rho_l * c_l + rho_r * c_r) * ti.abs(dudt)) * iq * ti.max(q_l, q_r)
     weak = eps < ti.static(ADAPTIVE_EPS)
     if ti.static(c_fl > 0.0):

@@ -152,9 +152,10 @@ class SPHALE:
     def fluxes(self):
         """dw/dt, dm/dt, d(mom)/dt of every particle (gathered over its neighbour list).
 
-        Each pair is evaluated with the lower index as the left state a (so F_ji = -F_ij bitwise).  The
-        values of i are loaded once per particle and those of j once per pair, then exchanged by value
-        where j < i: loading through a and b would make every load of both sides a gather."""
+        Each pair is evaluated with the lower index as the left state (so F_ji = -F_ij bitwise,
+        tests/sph/test_scheme.py).  The values of i are loaded once per particle and those of j once per
+        pair; each side is reconstructed towards the other and only the two reconstructed states are
+        ordered (ordering the inputs first swapped every gradient: 9-10% slower, bench/flux_ab.py)."""
         ps, nl, eos = self.ps, self.nl, self.eos
         for i in range(ps.n):
             acc_w = 0.0

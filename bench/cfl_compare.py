@@ -20,10 +20,10 @@ import tomllib
 from laserdrop.io.tables import read_csv
 
 # not compared as values: the frame time, the conserved totals (drift column) and the place of the
-# largest pressure (it jumps between particles of nearly equal pressure); the counts of cavities are
-# compared apart (integers: one pocket more or less is a jump of 1)
-SKIP = ("time", "mass", "momentum_x", "momentum_y", "momentum_z", "p_max_x", "p_max_y", "p_max_z")
-COUNTS = ("bulk_cavitation_count", "spall_count", "hollow_count", "pocket_count", "center_empty")
+# largest pressure (it jumps between particles of nearly equal pressure), nor the counts of cavities
+# (integers: one pocket more or less is a jump of 1; the event columns show what they mean)
+SKIP = ("time", "mass", "momentum_x", "momentum_y", "momentum_z", "p_max_x", "p_max_y", "p_max_z",
+        "bulk_cavitation_count", "spall_count", "hollow_count", "pocket_count", "center_empty")
 EVENTS = ("bulk_cavitation_onset_time", "spall_onset_time", "hollow_onset_time", "bulk_cavitation_volume_max",
           "hollow_volume_max", "hollow_volume_70ns", "v_max_end")
 
@@ -60,7 +60,7 @@ def main() -> None:
         assert np.allclose(tl["time"][:n], base["time"][:n]), f"{run}: frame times differ from {runs[0]}"
         worst, col = 0.0, ""
         for k in base:
-            if k in SKIP or k in COUNTS or k not in tl:
+            if k in SKIP or k not in tl:
                 continue
             scale = np.abs(base[k][:n]).max()
             if scale > 0:

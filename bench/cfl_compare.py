@@ -4,7 +4,7 @@
 
 For each run: the CFL number, steps, wall time (/usr/bin/time -v, RUN_DIR.time), the L1 pressure
 difference of the 9 ns line probe against REFERENCE_PROBE (relative to the reference's L1 norm, as
-``laserdrop bench`` does), the mass drift, and the timeline of each column (all but the place of
+``laserdrop bench`` does), the mass drift, and the timeline of each column (all but the counts and the place of
 p_max) against the first run: the largest difference over the common frame times as a fraction of
 the column's largest magnitude, with the column where it is largest.  Also the scene summary's event times and volumes.
 """

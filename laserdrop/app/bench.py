@@ -73,21 +73,23 @@ def _timed(fn, reps: int) -> float:
     return (time.perf_counter() - t0) / reps
 
 
-def _base_row(sim: Simulation, case: str) -> dict[str, Any]:
+def _row_head(case: str, particles: int, order: str, riemann: str) -> dict[str, Any]:
+    """What names a row: the case, the backend it ran on, its size and scheme."""
     b = backend.current()
-    sch = sim.cfg["scheme"]
     return {"case": case, "arch": b.arch, "device": device_name(b.arch), "precision": b.precision,
-            "threads": b.threads, "particles": sim.n, "order": sch["order"], "riemann": sch["riemann"]}
+            "threads": b.threads, "particles": particles, "order": order, "riemann": riemann}
+
+
+def _base_row(sim: Simulation, case: str) -> dict[str, Any]:
+    sch = sim.cfg["scheme"]
+    return _row_head(case, sim.n, sch["order"], sch["riemann"])
 
 
 def _failed_row(case: str, n: int, order: str, riemann: str, exc: Exception) -> dict[str, Any]:
     """The row of a case whose run stopped (the watchdog's message as its error name, no numbers)."""
-    b = backend.current()
     nan = float("nan")
-    return {"case": case, "arch": b.arch, "device": device_name(b.arch), "precision": b.precision,
-            "threads": b.threads, "particles": n, "order": order, "riemann": riemann, "steps": 0, "wall_s": nan,
-            "particle_steps_per_s": nan, "pair_interactions_per_s": nan, "compile_s": nan, "error": nan,
-            "error_name": f"FAILED: {exc}"}
+    return {**_row_head(case, n, order, riemann), "steps": 0, "wall_s": nan, "particle_steps_per_s": nan,
+            "pair_interactions_per_s": nan, "compile_s": nan, "error": nan, "error_name": f"FAILED: {exc}"}
 
 
 def _first_and_steady(sim: Simulation, t_end: float) -> tuple[float, float]:

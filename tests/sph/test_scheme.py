@@ -22,6 +22,7 @@ from laserdrop.sph.scheme import SPHALE
 from laserdrop.sph.transport import Transport
 
 TRIALS = 60
+TIN = Tait.from_config(schema.defaults(schema.SCHEMA)["eos"])  # the default liquid
 
 
 @pytest.mark.parametrize("arch", ["cpu", "vulkan"])
@@ -29,7 +30,7 @@ TRIALS = 60
 @pytest.mark.parametrize("riemann", RIEMANN_SOLVERS)
 def test_pair_flux_is_antisymmetric_bitwise(arch, order, riemann):
     use_backend(arch, "f64" if arch == "cpu" else "f32")
-    eos = Tait.from_config(schema.defaults(schema.SCHEMA)["eos"])
+    eos = TIN
     ps = ParticleSet(3, 2)
     nl = NeighborList(3, 2, 8)
     scheme = SPHALE(ps, TaitFuncs(eos), kernels.make("cubic_spline", 3), nl, riemann, "van_albada", order)
@@ -64,7 +65,7 @@ def test_coincident_particles_give_finite_rates(arch):
     """Two particles on one position (an f32 tube's disordered free end did this: 0 / 0 in the kernel
     gradient made the run stop with NaN) interact with nothing; the rest stays finite and conserved."""
     use_backend(arch, "f64" if arch == "cpu" else "f32")
-    eos = Tait.from_config(schema.defaults(schema.SCHEMA)["eos"])
+    eos = TIN
     funcs = TaitFuncs(eos)
     ps = ParticleSet(3, 3)
     nl = NeighborList(3, 3, 8)

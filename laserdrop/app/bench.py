@@ -11,13 +11,18 @@ both sides), compile time and an error.  Timings are taken after ``ti.sync()``; 
   gradients, fluxes, update) and of a plain density-summation pass over the same neighbour list (the
   floor of any pair loop); in the full mode each preset is also run to the probe time (9 ns) and its
   error is the L1 difference of the line probe against the finest preset run.
+* ``implosion``: the default implosion (a 10 GPa ring converging on the centre of a tin disc, 3D: a
+  ball) at three resolutions (quick: 2D R/dx = 20, 28, 40; full: 2D 57, 80, 113 and 3D 15, 20, 29, as
+  ``laserdrop validate``), each run to 0.75 of the radial reference's focus time; error = L1 pressure
+  (r < 0.8 R, relative to the ring's jump) against the 1D radial reference, with the observed order.
 
 A case whose run stops (the watchdog's PhysicsError) stays in the tables as a row marked ``FAILED``
 with the message, without numbers, and the bench goes on.
 
-Writes ``bench.csv``, ``bench.json``, ``bench.md``, ``speed_vs_error.png`` (the shock tube's error
-against wall time, one marker per configuration, the Pareto front drawn), in the full mode also
-``speed_vs_error_droplet.png`` (the presets' probe error, the finest run being the reference), and,
+Writes ``bench.csv``, ``bench.json``, ``bench.md``, one chart of error against wall time per error
+measure (one marker per configuration, the Pareto front drawn): ``speed_vs_error.png`` (the shock
+tube), ``speed_vs_error_implosion_2d.png`` (and ``_3d`` in the full mode), in the full mode
+``speed_vs_error_droplet.png`` (the presets' probe error, the finest run being the reference); and,
 with several archs, ``backends.md``.
 """
 
@@ -167,6 +172,40 @@ def droplet_probe(preset: str, to_end: bool = False) -> tuple[dict[str, Any], di
     return row, vals
 
 
+IMPLOSION_BEFORE = 0.75  # the implosion's error is measured at this fraction of the reference's focus time
+
+
+def _before_focus(dim: int) -> float:
+    """``IMPLOSION_BEFORE`` times the radial reference's focus time of the default implosion in ``dim`` [s]
+    (the instant of ``laserdrop validate``'s error before the focus)."""
+    from ..scenes.implosion import Implosion
+    from ..sph.eos import Tait
+
+    cfg = scenes.resolve({"scene": "implosion"}, [f"dim={dim}", "output.frames=1", "output.render=false"])
+    return IMPLOSION_BEFORE * Implosion(cfg, Tait.from_config(cfg["eos"])).reference_solution().focus()[0]
+
+
+def _implosion_cfg(dim: int, resolution: float, t_end: float) -> dict[str, Any]:
+    return scenes.resolve({"scene": "implosion"}, [f"dim={dim}", f"implosion.resolution={resolution}",
+                                                   f"time.end={t_end}", "output.frames=1", "output.render=false"])
+
+
+def implosion_row(dim: int, resolution: float, t_end: float) -> tuple[dict[str, Any], np.ndarray]:
+    """The default implosion (10 GPa ring, ``scenes/implosion.py``) at R/dx = ``resolution`` run to ``t_end``:
+    wall time after compilation, compile time, L1 pressure (/ ring jump, r < 0.8 R) against the radial
+    reference at t_end."""
+    sim = Simulation(_implosion_cfg(dim, resolution, t_end))
+    first, steady = _first_and_steady(sim, t_end)
+    wall = steady * sim.steps
+    f = sim.fields()
+    row = _base_row(sim, f"implosion_{dim}d_{resolution:g}")
+    row.update({"steps": sim.steps, "wall_s": wall, "compile_s": max(first - steady, 0.0),
+                "particle_steps_per_s": sim.n * sim.steps / wall, "pair_interactions_per_s": sim.pairs / wall,
+                "error": sim.scene.errors(sim.t, f)["l1_pressure_jump"],
+                "error_name": f"L1 pressure / ring jump vs radial reference at {IMPLOSION_BEFORE:g} t_focus"})
+    return row, f["density"]
+
+
 def _probe_errors(rows: list[dict[str, Any]], probes: list[dict[str, np.ndarray]]) -> None:
     """Error of each preset's 9 ns probe: relative L1 pressure difference against the finest one."""
     finest = int(np.argmax([r["particles"] for r in rows]))
@@ -186,15 +225,17 @@ def _plan(mode: str) -> dict[str, Any]:
 
     if mode == "quick":
         return {"counts": [500, 2000], "orders": ["muscl", "godunov"], "riemann": ["acoustic", "exact"],
-                "precisions": ["f64", "f32"], "presets": ["coarser"], "steps": 20, "probes": [], "to_end": []}
+                "precisions": ["f64", "f32"], "presets": ["coarser"], "steps": 20, "probes": [], "to_end": [],
+                "implosions": {2: [20.0, 28.0, 40.0]}}
     if mode == "gpu":
         return {"counts": [], "orders": [], "riemann": [], "precisions": ["f32", "f64"],
                 "presets": ["coarser", "coarse", "fine", "finer", "big"], "steps": 50, "probes": [],
-                "to_end": ["finer"]}
+                "to_end": ["finer"], "implosions": {}}
     return {"counts": [250, 500, 1000, 2000, 4000, 8000], "orders": ["muscl", "godunov"],
             "riemann": list(RIEMANN_SOLVERS), "precisions": ["f64", "f32"],
             "presets": ["coarser", "coarse", "fine", "finer"], "steps": 30,
-            "probes": ["coarser", "coarse", "fine", "finer"], "to_end": []}
+            "probes": ["coarser", "coarse", "fine", "finer"], "to_end": [],
+            "implosions": {2: [57.0, 80.0, 113.0], 3: [15.0, 20.0, 29.0]}}  # as laserdrop validate
 
 
 def _preset_overrides(preset: str) -> list[str]:
@@ -220,6 +261,20 @@ def _cases(plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, np.nda
                 results[f"{row['case']}/{order}/{riemann}"] = rho
                 print(f"  {row['case']:18s} {order:8s} {riemann:9s} {row['precision']}  "
                       f"{row['wall_s']:7.3f} s  L1 {row['error']:.2e}")
+    for dim, resolutions in plan.get("implosions", {}).items():
+        t_end = _before_focus(dim)
+        for res in resolutions:
+            try:
+                row, rho = implosion_row(dim, res, t_end)
+            except PhysicsError as exc:
+                sch = _implosion_cfg(dim, res, t_end)["scheme"]
+                rows.append(_failed_row(f"implosion_{dim}d_{res:g}", 0, sch["order"], sch["riemann"], exc))
+                print(f"  implosion_{dim}d_{res:<8g} FAILED: {exc}")
+                continue
+            rows.append(row)
+            results[f"{row['case']}/{row['order']}/{row['riemann']}"] = rho
+            print(f"  {row['case']:18s} {row['particles']:7d} particles {row['wall_s']:7.3f} s  "
+                  f"L1 p {row['error']:.3e}")
     for preset in plan["presets"]:
         rows.append(droplet_row(preset, plan["steps"]))
         r = rows[-1]
@@ -306,6 +361,29 @@ def run_bench(out: Path, archs: list[str], mode: str = "full", threads: int | No
     return rows
 
 
+# one chart per error measure: (case prefix, file name)
+CHARTS = (("shock_tube", "speed_vs_error.png"), ("droplet", "speed_vs_error_droplet.png"),
+          ("implosion_2d", "speed_vs_error_implosion_2d.png"), ("implosion_3d", "speed_vs_error_implosion_3d.png"))
+
+
+def _implosion_orders(rows: list[dict[str, Any]]) -> list[str]:
+    """``- implosion_2d cpu f64: order 0.31 (R/dx 20-40)`` per dim, arch and precision with >= 2 resolutions."""
+    from ..analysis.errors import observed_order
+
+    groups: dict[tuple[str, str, str], list[tuple[float, float]]] = {}
+    for r in rows:
+        if r["case"].startswith("implosion_") and np.isfinite(r["error"]) and r["error"] > 0:
+            fam, res = r["case"].rsplit("_", 1)
+            groups.setdefault((fam, r["arch"], r["precision"]), []).append((float(res), r["error"]))
+    out = []
+    for (fam, arch, prec), pts in groups.items():
+        if len(pts) >= 2:
+            res, err = np.array(pts).T
+            out.append(f"- {fam} {arch} {prec}: order {observed_order(res, err):.2f} "
+                       f"(R/dx {res.min():g}-{res.max():g}, L1 {err[np.argmin(res)]:.3g} -> {err[np.argmax(res)]:.3g})")
+    return out
+
+
 def _write(out: Path, rows: list[dict[str, Any]], results, archs: list[str]) -> None:
     cols = ["case", "arch", "device", "precision", "particles", "order", "riemann", "steps", "wall_s",
             "particle_steps_per_s", "pair_interactions_per_s", "compile_s", "error", "error_name"]
@@ -322,6 +400,10 @@ def _write(out: Path, rows: list[dict[str, Any]], results, archs: list[str]) -> 
     if steps:
         md += ["", "passes of one step:", "", tables.markdown(steps, ["case", "arch", "precision"] + extra, fmt),
                "", "roofline:", "", _roofline(steps)]
+    orders = _implosion_orders(rows)
+    if orders:
+        md += ["", "implosion, observed order of the L1 pressure error in R/dx (least squares over the "
+               "resolutions):", "", *orders]
     if len(archs) > 1:
         table = _backend_table(rows, results, archs)
         (out / "backends.md").write_text(table)
@@ -329,7 +411,7 @@ def _write(out: Path, rows: list[dict[str, Any]], results, archs: list[str]) -> 
     (out / "bench.md").write_text("\n".join(md))
     # one chart per error measure (the tube's L1 density, the droplet's probe): a Pareto front across
     # different measures would mean nothing; the reference run itself (error 0) is no point on it
-    for family, name in (("shock_tube", "speed_vs_error.png"), ("droplet", "speed_vs_error_droplet.png")):
+    for family, name in CHARTS:
         fam = [r for r in rows if r["case"].startswith(family) and np.isfinite(r["error"]) and r["error"] > 0]
         series = []
         for arch in archs:

@@ -30,6 +30,10 @@ from .base import Fields, Initial, Scene, output_times
 
 GEOMETRY = {2: "cylindrical", 3: "spherical"}
 COMPARED = 0.8  # the error is measured in r < 0.8 R (the free surface's own waves stay outside early on)
+# what the radial reference depends on besides the liquid (a frozen dataclass), dim and the output times
+REFERENCE_KEYS = ("radius", "ring_inner", "ring_outer", "pressure", "expansion_velocity", "reference_cells")
+_REFERENCES: dict[tuple, Any] = {}  # the references computed in this process (read-only once made)
+_REFERENCES_KEPT = 4
 
 
 class Implosion(Scene):
@@ -83,14 +87,19 @@ class Implosion(Scene):
 
     # ---- the reference -------------------------------------------------------------------------
     def reference_solution(self):
-        """The radial reference at every output time (computed once, cached)."""
-        if getattr(self, "_ref", None) is None:
+        """The radial reference at every output time, computed once per process for the same liquid,
+        body and times: the resolutions of a study share it (15 s of the 2D implosion to 10 ns)."""
+        c = self.cfg["implosion"]
+        key = (self.eos, self.cfg["dim"], *(c[k] for k in REFERENCE_KEYS), tuple(output_times(self.cfg)))
+        if key not in _REFERENCES:
             from ..reference.radial import solve
 
-            self._ref = solve(self.eos, GEOMETRY[self.cfg["dim"]], self.radius,
-                              lambda r: self._rho_u(r)[0], lambda r: self._rho_u(r)[1],
-                              [0.0, *output_times(self.cfg)], cells=self.cfg["implosion"]["reference_cells"])
-        return self._ref
+            if len(_REFERENCES) >= _REFERENCES_KEPT:
+                _REFERENCES.pop(next(iter(_REFERENCES)))  # the oldest
+            _REFERENCES[key] = solve(self.eos, GEOMETRY[self.cfg["dim"]], self.radius,
+                                     lambda r: self._rho_u(r)[0], lambda r: self._rho_u(r)[1],
+                                     [0.0, *output_times(self.cfg)], cells=c["reference_cells"])
+        return _REFERENCES[key]
 
     def reference(self, x: np.ndarray, t: float):
         """Reference (rho, u_r, p) at radii ``x`` [m] (radial profiles: x is r)."""

@@ -29,3 +29,22 @@ def test_a_failed_case_is_a_row_and_the_bench_goes_on(tmp_path, monkeypatch):
     assert "FAILED: invalid state at step 3" in (tmp_path / "bench.md").read_text()
     assert "FAILED" in (tmp_path / "bench.csv").read_text()
     assert (tmp_path / "speed_vs_error.png").stat().st_size > 0
+
+
+def test_implosion_rows_against_the_radial_reference(tmp_path):
+    """The implosion's error falls with resolution, its rows name the measure, bench.md gives the order."""
+    use_backend("cpu", "f64")
+    rows, results = [], {}
+    for res in (12.0, 20.0):
+        row, rho = bench.implosion_row(2, res, 3.4e-9)
+        rows.append(row)
+        results[row["case"]] = rho
+    coarse, fine = rows
+    assert fine["particles"] > 2 * coarse["particles"] and fine["steps"] > coarse["steps"]
+    assert 0.0 < fine["error"] < coarse["error"] < 0.2
+    assert fine["error_name"].startswith("L1 pressure / ring jump vs radial reference")
+    (line,) = bench._implosion_orders(rows)
+    assert line.startswith("- implosion_2d cpu f64: order ") and float(line.split()[5]) > 0.3
+    bench._write(tmp_path, rows, results, ["cpu"])
+    assert (tmp_path / "speed_vs_error_implosion_2d.png").stat().st_size > 0
+    assert "observed order" in (tmp_path / "bench.md").read_text()

@@ -70,3 +70,13 @@ def test_cavitated_core_seen_past_an_empty_centre_bin():
     ref = sim.scene.reference_solution().at(sim.t).r_cavity
     got = sim.scene.cavity_radius(f)
     assert ref > 0 and 0.5 * ref < got < 1.5 * ref, (got, ref)
+
+
+def test_the_radial_reference_is_shared_by_resolutions_and_only_by_them():
+    use_backend("cpu", "f64")
+    base = ["time.end=1e-9", "output.frames=2", "output.render=false", "implosion.reference_cells=200"]
+    a, b, c = (Simulation(scenes.resolve({"scene": "implosion"}, base + extra)).scene for extra in
+               (["implosion.resolution=8.0"], ["implosion.resolution=10.0"], ["implosion.pressure=5e9"]))
+    assert a.reference_solution() is b.reference_solution()  # the resolution is not an input of it
+    assert c.reference_solution() is not a.reference_solution()
+    assert c.reference_solution().at(1e-9).p.max() < a.reference_solution().at(1e-9).p.max()

@@ -315,20 +315,42 @@ def _backend_table(rows: list[dict[str, Any]], results: dict[tuple[str, str], di
     return "\n".join(lines) + "\n"
 
 
+def cpu_peak(cpuinfo: str | None = None) -> tuple[str, int, float]:
+    """(widest vector unit, f64 lanes in it, clock [Hz]) of this CPU from /proc/cpuinfo (its flags and
+    ``cpu MHz``; 2.5 GHz and SSE2 where they cannot be read)."""
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            cpuinfo = ""
+    flags, mhz = set(), 2500.0
+    for line in cpuinfo.splitlines():
+        key, _, val = line.partition(":")
+        if key.strip() == "flags" and not flags:
+            flags = set(val.split())
+        elif key.strip() == "cpu MHz" and mhz == 2500.0:
+            mhz = float(val)
+    units = (("avx512f", "AVX-512", 8), ("avx2", "AVX2", 4), ("avx", "AVX", 4))
+    name, lanes = next(((name, n) for flag, name, n in units if flag in flags), ("SSE2", 2))
+    return name, lanes, mhz * 1e6
+
+
 def _roofline(rows: list[dict[str, Any]]) -> str:
     """Estimated flops and bytes per pair of the flux pass and the fraction of this CPU's peak reached."""
     out = []
+    unit, lanes, hz = cpu_peak()
     for r in rows:
         if "flux_pairs_per_s" not in r or r["arch"] != "cpu":
             continue
         flops = FLOPS_PER_PAIR[r["order"]]
         nbytes = BYTES_PER_PAIR * (8 if r["precision"] == "f64" else 4)
         cores = os.cpu_count() or 1
-        peak = cores * 2.6e9 * (16 if r["precision"] == "f64" else 32) * 2  # AVX-512, 2 FMA units, 2.6 GHz
+        # two FMA units a core, each lanes x 2 flop a cycle (f32: twice the lanes)
+        peak = cores * hz * 2 * 2 * lanes * (1 if r["precision"] == "f64" else 2)
         gf = r["flux_pairs_per_s"] * flops / 1e9
         out.append(f"- {r['case']} {r['precision']}: flux pass {r['flux_pairs_per_s']:.3g} pairs/s x ~{flops} flop "
                    f"= {gf:.1f} GFLOP/s, {100 * gf * 1e9 / peak:.1f}% of an assumed peak of {peak / 1e9:.0f} GFLOP/s "
-                   f"({cores} cores, AVX-512, 2 FMA/cycle at 2.6 GHz); {nbytes} B of neighbour data per pair "
+                   f"({cores} cores, {unit}, 2 FMA/cycle at {hz / 1e9:.2f} GHz); {nbytes} B of neighbour data per pair "
                    f"= {r['flux_pairs_per_s'] * nbytes / 1e9:.1f} GB/s if nothing were cached; the particle "
                    "arrays fit in the caches, so the pass is bound by the instructions, not by memory")
     return "\n".join(out) + ("\n" if out else "")

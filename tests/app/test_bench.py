@@ -48,3 +48,9 @@ def test_implosion_rows_against_the_radial_reference(tmp_path):
     bench._write(tmp_path, rows, results, ["cpu"])
     assert (tmp_path / "speed_vs_error_implosion_2d.png").stat().st_size > 0
     assert "observed order" in (tmp_path / "bench.md").read_text()
+
+
+def test_the_roofline_peak_is_read_off_the_cpu():
+    assert bench.cpu_peak("flags\t: fpu sse2 avx avx2 fma\ncpu MHz\t: 2445.4\n") == ("AVX2", 4, 2445.4e6)
+    assert bench.cpu_peak("flags : fpu avx avx2 avx512f\ncpu MHz : 2600.0\n")[:2] == ("AVX-512", 8)
+    assert bench.cpu_peak("")[:2] == ("SSE2", 2)

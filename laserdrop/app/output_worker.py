@@ -7,7 +7,8 @@ process that stands for all the frame outputs (:func:`~laserdrop.app.outputs.fra
 live in the worker (:func:`serve`) and do there exactly what they do in the run's own process: the
 files are the same, byte for byte.
 
-* Frames are sent (the fields are copied through a socket) and the stepping goes on; at most
+* Frames are sent (the fields are copied through a socket, each array straight from its memory: no
+  pickled copy of a frame in either process) and the stepping goes on; at most
   ``MAX_PENDING`` frames wait in the worker, then the run waits for it (memory stays bounded).
 * A checkpoint asks for the outputs' state, which waits for the frames before it: the checkpoint
   never holds a state that the files on disk do not have yet.  ``finish`` waits for every frame.
@@ -45,6 +46,32 @@ from .outputs import Output, ProgressLine, frame_outputs, states_of
 
 MAX_PENDING = 2  # frames the worker may be behind before the run waits for it
 CHILD = "import sys; from laserdrop.app.output_worker import serve; serve(int(sys.argv[1]))"
+
+
+def send_message(conn: Connection, msg: tuple) -> None:
+    """Send ``msg`` with its numpy arrays out of band (pickle protocol 5): a small header, then each
+    array's bytes from the array's own memory.  A plain ``send`` pickles a frame into one more copy of
+    it (27 MB for the 220k particles of ``finer``) and the receiver unpickles it into another."""
+    buffers: list[pickle.PickleBuffer] = []
+    head = pickle.dumps(msg, protocol=5, buffer_callback=buffers.append)
+    views = [b.raw() for b in buffers]
+    conn.send((head, [v.nbytes for v in views]))
+    for v in views:
+        conn.send_bytes(v)
+
+
+def recv_message(conn: Connection) -> Any:
+    """Receive what :func:`send_message` sent; the arrays live in the buffers they were read into."""
+    head, sizes = conn.recv()
+    buffers = []
+    for size in sizes:
+        buf = bytearray(size)
+        if size:
+            conn.recv_bytes_into(buf)
+        else:
+            conn.recv_bytes()
+        buffers.append(buf)
+    return pickle.loads(head, buffers=buffers)
 
 
 class Background(Output):
@@ -100,7 +127,7 @@ class Background(Output):
         """Let the worker write the frames it holds, then end it (also after an error)."""
         if self.proc.poll() is None:
             try:
-                self.conn.send(("close",))
+                send_message(self.conn, ("close",))
             except OSError:  # it has ended already
                 pass
             try:
@@ -113,7 +140,7 @@ class Background(Output):
     # ---- messages -----------------------------------------------------------------------------
     def _send(self, *msg) -> None:
         try:
-            self.conn.send(msg)
+            send_message(self.conn, msg)
         except OSError as exc:
             raise self._died() from exc
 
@@ -131,7 +158,7 @@ class Background(Output):
         while self.pending and (block or self.conn.poll()):
             t0 = time.perf_counter()
             try:
-                ok, value, busy, caught = self.conn.recv()
+                ok, value, busy, caught = recv_message(self.conn)
             except (EOFError, OSError) as exc:
                 raise self._died() from exc
             self.wait += time.perf_counter() - t0 if block else 0.0
@@ -216,7 +243,7 @@ def serve(fd: int) -> None:
     failed: BaseException | None = None
     while True:
         try:
-            op, *args = conn.recv()
+            op, *args = recv_message(conn)
         except (EOFError, OSError):
             break
         if op == "close":
@@ -232,7 +259,7 @@ def serve(fd: int) -> None:
         busy = time.perf_counter() - t0
         try:
             shown = [(w.category.__name__, str(w.message), w.filename, w.lineno) for w in caught]
-            conn.send((ok, value, busy, shown))
+            send_message(conn, (ok, value, busy, shown))
         except OSError:
             break
     try:

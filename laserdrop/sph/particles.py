@@ -90,7 +90,7 @@ class ParticleSet:
     def fields(self) -> dict[str, np.ndarray]:
         """Output arrays: positions, density, pressure, velocity, volume, mass, momentum, h, sound speed,
         slip |u - u0| of the last step (float64)."""
-        get = lambda f: f.to_numpy().astype(np.float64)  # noqa: E731
+        get = lambda f: f.to_numpy().astype(np.float64, copy=False)  # noqa: E731  (f64: no second copy)
         return {"x": get(self.x), "density": get(self.rho), "pressure": get(self.p), "velocity": get(self.u),
                 "volume": get(self.w), "mass": get(self.m), "momentum": get(self.mom), "h": get(self.h),
                 "sound_speed": get(self.c), "slip": get(self.slip)}

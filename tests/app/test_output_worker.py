@@ -4,15 +4,18 @@ process, and what goes wrong in the worker (an error, its death) reaches the run
 import json
 import os
 import signal
+import socket
+import threading
 import types
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import use_backend
 
 from laserdrop import scenes
 from laserdrop.app import cli
-from laserdrop.app.output_worker import Background
+from laserdrop.app.output_worker import Background, recv_message, send_message
 from laserdrop.app.runner import run
 from laserdrop.app.simulation import Simulation
 from laserdrop.errors import OutputError
@@ -128,3 +131,26 @@ def test_worker_warnings_reach_run_log_and_its_os_error_is_one_line(tmp_path, mo
     else:
         assert rc == 2 and err.strip() == "laserdrop: error: timeline.csv: No space left on device", err
         assert "error: OSError" in log and not (out / "summary.json").exists()
+
+
+def test_messages_carry_arrays_out_of_band_unchanged():
+    """Every kind of array a frame holds arrives equal, with its dtype and shape, and writable."""
+    from multiprocessing.connection import Connection
+
+    a, b = (Connection(s.detach()) for s in socket.socketpair())
+    x = np.random.default_rng(1).normal(size=(50_000, 3))  # larger than the socket's buffer
+    fields = {"x": x, "col": x[:, 1], "empty": np.zeros((0, 3)), "flag": x[:, 0] > 0,
+              "f32": x[:, 2].astype(np.float32), "n": 7, "name": "frame"}
+    sender = threading.Thread(target=send_message, args=(a, ("frame", 3, 1.5e-9, fields)))
+    sender.start()
+    op, index, t, got = recv_message(b)
+    sender.join()
+    assert (op, index, t) == ("frame", 3, 1.5e-9) and got.keys() == fields.keys()
+    for k, v in fields.items():
+        if isinstance(v, np.ndarray):
+            assert got[k].dtype == v.dtype and got[k].shape == v.shape and np.array_equal(got[k], v)
+            assert got[k].flags.writeable
+        else:
+            assert got[k] == v
+    a.close()
+    b.close()

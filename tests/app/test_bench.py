@@ -3,7 +3,7 @@
 import numpy as np
 from conftest import use_backend
 
-from laserdrop.app import bench
+from laserdrop.app import bench, bench_report
 from laserdrop.errors import PhysicsError
 
 
@@ -25,7 +25,7 @@ def test_a_failed_case_is_a_row_and_the_bench_goes_on(tmp_path, monkeypatch):
     assert np.isnan(rows[0]["wall_s"]) and np.isnan(rows[0]["error"])
     assert np.isfinite(rows[1]["error"]) and rows[1]["steps"] > 0
     assert list(results) == ["shock_tube_100/godunov/acoustic"]
-    bench._write(tmp_path, rows, results, ["cpu"])
+    bench_report.write_report(tmp_path, rows, results, ["cpu"])
     assert "FAILED: invalid state at step 3" in (tmp_path / "bench.md").read_text()
     assert "FAILED" in (tmp_path / "bench.csv").read_text()
     assert (tmp_path / "speed_vs_error.png").stat().st_size > 0
@@ -43,14 +43,14 @@ def test_implosion_rows_against_the_radial_reference(tmp_path):
     assert fine["particles"] > 2 * coarse["particles"] and fine["steps"] > coarse["steps"]
     assert 0.0 < fine["error"] < coarse["error"] < 0.2
     assert fine["error_name"].startswith("L1 pressure / ring jump vs radial reference")
-    (line,) = bench._implosion_orders(rows)
+    (line,) = bench_report.implosion_orders(rows)
     assert line.startswith("- implosion_2d cpu f64: order ") and float(line.split()[5]) > 0.3
-    bench._write(tmp_path, rows, results, ["cpu"])
+    bench_report.write_report(tmp_path, rows, results, ["cpu"])
     assert (tmp_path / "speed_vs_error_implosion_2d.png").stat().st_size > 0
     assert "observed order" in (tmp_path / "bench.md").read_text()
 
 
 def test_the_roofline_peak_is_read_off_the_cpu():
-    assert bench.cpu_peak("flags\t: fpu sse2 avx avx2 fma\ncpu MHz\t: 2445.4\n") == ("AVX2", 4, 2445.4e6)
-    assert bench.cpu_peak("flags : fpu avx avx2 avx512f\ncpu MHz : 2600.0\n")[:2] == ("AVX-512", 8)
-    assert bench.cpu_peak("")[:2] == ("SSE2", 2)
+    assert bench_report.cpu_peak("flags\t: fpu sse2 avx avx2 fma\ncpu MHz\t: 2445.4\n") == ("AVX2", 4, 2445.4e6)
+    assert bench_report.cpu_peak("flags : fpu avx avx2 avx512f\ncpu MHz : 2600.0\n")[:2] == ("AVX-512", 8)
+    assert bench_report.cpu_peak("")[:2] == ("SSE2", 2)

@@ -18,12 +18,12 @@ the pair fluxes evaluated once and gathered:
 Prints the largest difference of the gathered rates from the flux pass's (round-off: the compiler
 orders the arithmetic differently).
 """
-import statistics
 import sys
-import time
 
 import numpy as np
 import taichi as ti
+from flux_parts import prepare  # bench/ is the script's directory
+from passes import timed as timed10
 
 from laserdrop import backend, scenes
 from laserdrop.app.simulation import Simulation
@@ -38,11 +38,8 @@ backend.init("cpu", "f64", threads)
 cfg = scenes.resolve({"scene": "droplet"}, [])
 sim = Simulation(cfg)
 sim.advance_to(t_state)
+prepare(sim)
 ps, nl, sch = sim.ps, sim.nl, sim.scheme
-nl.build(ps.x, ps.support, ps.n)
-sch.gradients(0.0)
-if sch.shifting:
-    sch.transport.complete()
 n = ps.n
 NR = 9  # rows of cells of a 3D list
 cap_pairs = int(nl.pairs() // 2 + 16)
@@ -179,17 +176,9 @@ class Once(SPHALE):
             dmom2[i] = ps.w[i] * acc_mom
 
 
-def timed(fn, reps: int = 15) -> float:
-    """Median wall time of ``fn`` [ms] after one untimed call, each call followed by ``ti.sync()``."""
-    fn()
-    backend.sync()
-    ts = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        backend.sync()
-        ts.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(ts)
+def timed(fn) -> float:
+    """Median of 15 calls [ms] (bench/passes.py's timing)."""
+    return timed10(fn, 15)
 
 
 def main() -> None:

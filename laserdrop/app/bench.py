@@ -29,6 +29,7 @@ the reference); and, with several archs, ``backends.md``.
 from __future__ import annotations
 
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -215,6 +216,22 @@ def _preset_overrides(preset: str) -> list[str]:
     return [f"droplet.preset='{preset}'", "output.render=false"]
 
 
+def _run_case(rows: list[dict[str, Any]], results: dict[str, np.ndarray], names: tuple[str, int, str, str],
+              run) -> dict[str, Any] | None:
+    """Append the row of ``run()`` (a row and its density, kept for the backend table) and return it; a run
+    that stops (PhysicsError) is a FAILED row named by ``names`` (case, particles, order, riemann) instead:
+    one case that goes wrong is a result, not the end of the bench."""
+    try:
+        row, rho = run()
+    except PhysicsError as exc:
+        rows.append(_failed_row(*names, exc))
+        print(f"  {names[0]:18s} {names[2]:8s} {names[3]:9s} {rows[-1]['precision']}  FAILED: {exc}")
+        return None
+    rows.append(row)
+    results[f"{row['case']}/{row['order']}/{row['riemann']}"] = rho
+    return row
+
+
 def _cases(plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, np.ndarray]]:
     rows, results = [], {}
     for n in plan["counts"]:
@@ -222,30 +239,20 @@ def _cases(plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, np.nda
             for riemann in plan["riemann"]:
                 if riemann == "exact" and n > 2000:
                     continue  # the iterative solver is for reference: small cases only
-                try:
-                    row, rho = tube_row(n, order, riemann)
-                except PhysicsError as exc:  # one case that goes wrong is a result, not the end of the bench
-                    rows.append(_failed_row(f"shock_tube_{n}", n, order, riemann, exc))
-                    print(f"  shock_tube_{n:<8d} {order:8s} {riemann:9s} {rows[-1]['precision']}  FAILED: {exc}")
-                    continue
-                rows.append(row)
-                results[f"{row['case']}/{order}/{riemann}"] = rho
-                print(f"  {row['case']:18s} {order:8s} {riemann:9s} {row['precision']}  "
-                      f"{row['wall_s']:7.3f} s  L1 {row['error']:.2e}")
+                row = _run_case(rows, results, (f"shock_tube_{n}", n, order, riemann),
+                                partial(tube_row, n, order, riemann))
+                if row:
+                    print(f"  {row['case']:18s} {order:8s} {riemann:9s} {row['precision']}  "
+                          f"{row['wall_s']:7.3f} s  L1 {row['error']:.2e}")
     for dim, resolutions in plan.get("implosions", {}).items():
         t_end = _before_focus(dim)
         for res in resolutions:
-            try:
-                row, rho = implosion_row(dim, res, t_end)
-            except PhysicsError as exc:
-                sch = _implosion_cfg(dim, res, t_end)["scheme"]
-                rows.append(_failed_row(f"implosion_{dim}d_{res:g}", 0, sch["order"], sch["riemann"], exc))
-                print(f"  implosion_{dim}d_{res:<8g} FAILED: {exc}")
-                continue
-            rows.append(row)
-            results[f"{row['case']}/{row['order']}/{row['riemann']}"] = rho
-            print(f"  {row['case']:18s} {row['particles']:7d} particles {row['wall_s']:7.3f} s  "
-                  f"L1 p {row['error']:.3e}")
+            sch = _implosion_cfg(dim, res, t_end)["scheme"]
+            row = _run_case(rows, results, (f"implosion_{dim}d_{res:g}", 0, sch["order"], sch["riemann"]),
+                            partial(implosion_row, dim, res, t_end))
+            if row:
+                print(f"  {row['case']:18s} {row['particles']:7d} particles {row['wall_s']:7.3f} s  "
+                      f"L1 p {row['error']:.3e}")
     for preset in plan["presets"]:
         rows.append(droplet_row(preset, plan["steps"]))
         r = rows[-1]

@@ -22,11 +22,10 @@ import sys
 
 import numpy as np
 import taichi as ti
-from flux_parts import prepare  # bench/ is the script's directory
+from flux_parts import droplet_at  # bench/ is the script's directory
 from passes import timed as timed10
 
-from laserdrop import backend, scenes
-from laserdrop.app.simulation import Simulation
+from laserdrop import backend
 from laserdrop.sph.riemann import interface_state
 from laserdrop.sph.scheme import R_TINY, SPHALE
 
@@ -34,11 +33,8 @@ args = [a for a in sys.argv[1:] if not a.startswith("--")]
 SEARCH = "--no-search" not in sys.argv
 threads = int(args[0]) if args else 2
 t_state = float(args[1]) if len(args) > 1 else 20e-9
-backend.init("cpu", "f64", threads)
-cfg = scenes.resolve({"scene": "droplet"}, [])
-sim = Simulation(cfg)
-sim.advance_to(t_state)
-prepare(sim)
+sim = droplet_at(threads, t_state)
+cfg = sim.cfg
 ps, nl, sch = sim.ps, sim.nl, sim.scheme
 n = ps.n
 NR = 9  # rows of cells of a 3D list

@@ -82,14 +82,20 @@ def prepare(sim: Simulation) -> None:
         sim.scheme.transport.complete()
 
 
+def droplet_at(threads: int, t_state: float) -> Simulation:
+    """The default droplet (cpu, f64, ``threads``) advanced to ``t_state`` [s], ready for a flux pass."""
+    backend.init("cpu", "f64", threads)
+    sim = Simulation(scenes.resolve({"scene": "droplet"}, []))
+    sim.advance_to(t_state)
+    prepare(sim)
+    return sim
+
+
 def main() -> None:
     threads = int(sys.argv[1]) if len(sys.argv) > 1 else 2
     t_state = float(sys.argv[2]) if len(sys.argv) > 2 else 20e-9
-    backend.init("cpu", "f64", threads)
-    cfg = scenes.resolve({"scene": "droplet"}, [])
-    sim = Simulation(cfg)
-    sim.advance_to(t_state)
-    prepare(sim)
+    sim = droplet_at(threads, t_state)
+    cfg = sim.cfg
     ps, nl, sch = sim.ps, sim.nl, sim.scheme
     variants = {name: SPHALE(ps, sch.eos, sch.kernel, nl, rs, lim, order, sim.transport)
                 for name, (rs, lim, order) in SCHEMES.items()}

@@ -11,8 +11,10 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
   acoustic error < 0.05% of the jump) or a side is cavitated; otherwise the Tait two-rarefaction
   solution and one Newton step on the Tait wave curves, with fitted shock curves (tait_fits.py) so
   that the pair loop needs no pow/log/exp.  Within 0.5% of ``exact`` for jumps up to 125 GPa and
-  +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4).  Cost on the default droplet's
-  flux pass at 20 ns, both solvers timed in one process on one state (``python bench/flux_ab.py``):
+  +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4; the worst of 4e5 random pairs 2.2e-3,
+  with a 1 MPa floor; deep double rarefactions to near 0 Pa need the p + B fit H of tait_fits).
+  Cost on the default droplet's flux pass at 20 ns, both solvers timed in one process on one state
+  (``python bench/flux_ab.py``):
   1.30x acoustic with 2 threads, 1.32x with one (across processes this VM scatters by up to 1.5x);
   6.8% of its pair entries are strong at t = 0, 24% after 3 steps.  Two passes (every pair with the
   acoustic solver, the strong ones again) measured 1.5x slower than one and were not kept.
@@ -177,6 +179,7 @@ def adaptive(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
     qc = ti.static(tait_fits.shock_fit(eos.n))  # shock: f = c_K y (a + y^2 / Q(y))
     mc = ti.static(tait_fits.mass_flux_fit(eos.n))  # shock: Q = rho_K c_K (1 + y M(y))
     wc = ti.static(tait_fits.pressure_fit(eos.n))  # (p + B) / (p_K + B) = 1 + n y W
+    s_c, hc = ti.static(tait_fits.rarefaction_fit(eos.n))  # xi < XI_DEEP: (p + B) / (p_K + B) = xi^2 H
     bp = ti.static(_binomial(2.0 + 2.0 / (eos.n - 1.0)))  # (1 + z)^(2 + a)
     br = ti.static(_binomial(2.0 / (eos.n - 1.0)))  # (1 + z)^a
     rho_fl, c_fl = ti.static(_floor_state(eos))
@@ -218,8 +221,11 @@ def adaptive(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
         y_k, q_k = y_r, q_r
         if ti.abs(y_l) <= ti.abs(y_r):
             y_k, q_k = y_l, q_l
-        e_k = ti.sqrt(ti.max(1.0 + y_k, 0.1)) - 1.0  # (xi < 0.1: vacuum side, p* is clipped)
-        pk = q_k + (n * q_k * y_k) * _poly7(wc, e_k)
+        s_k = ti.sqrt(ti.max(1.0 + y_k, ti.static(tait_fits.XI_MIN)))  # (xi < XI_MIN: vacuum side, p* clipped)
+        s2 = s_k * s_k
+        pk = ti.select(1.0 + y_k < ti.static(tait_fits.XI_DEEP),  # deep rarefaction: p + B itself fitted
+                       q_k * (s2 * s2) * _poly7(hc, s_k - ti.static(s_c)),
+                       q_k + (n * q_k * y_k) * _poly7(wc, s_k - 1.0))
         # f_K(c0) = d_K (a + y^2 / Q) and df_K/dc = a + y^2 (3 Q - y Q') / Q^2, 3 Q - y Q' = 3 q0 + 2 q1 y
         # + q2 y^2; y clamped at 0 (rarefactions: f = a d_K, slope a, exact)
         yl = ti.max(y_l, 0.0)

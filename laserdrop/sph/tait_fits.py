@@ -20,11 +20,20 @@ made here once per exponent n:
                                                           shock - rarefaction difference y^3 / Q)
     Phi = 1 + y (m0 + m1 y + m2 y^2)                                   (mass_flux_fit)
     W = sum_k w_k u^k,  u = sqrt(xi) - 1,  degree 6                    (pressure_fit)
+    deep rarefactions, xi < XI_DEEP:  (p + B) / (p_K + B) = xi^(2 + a) = s^4 H(s),  s = sqrt(xi),
+    H = s^(2 a) = sum_k h_k (s - s_c)^k,  degree 6                     (rarefaction_fit)
 
 Ranges: shocks y in [0, 7] (xi = 8 is (p + B) / (p_K + B) = 8^(2 + a) = 125, 510 GPa from 0 Pa for
 tin); W for xi in [0.1, 8] (xi = 0.1 is 0.5% of p_K + B, below any cut-off in use: the star
 pressure is clipped there anyway).  Outside them the fits extrapolate smoothly (less accurate).
-Relative errors for n = 7.15 (:func:`max_fit_error`): R 4e-5, T 4e-4, Phi 4e-4, W 6e-5.
+Relative errors for n = 7.15 (:func:`max_fit_error`): R 4e-5, T 4e-4, Phi 4e-4, W 6e-5, H 1.3e-6.
+
+Why H: W carries the relative error of p - p_K, so where p + B is a small part of p_K + B (a deep
+rarefaction, as from the 125 GPa laser layer to near 0 Pa) it becomes ~1e-5 / xi^(2 + a) of p + B,
+1-2 MPa from 100 GPa, while p* is of the tens of MPa there: random pairs found p* 20% off.  H is
+fitted for the relative error of p + B itself on xi in [XI_MIN, XI_DEEP] (s^(2 a) is smooth and
+away from its branch point at 0 there); an exact pow in the pair loop instead measured 1.3-1.6x
+slower flux passes on cpu (LLVM does not vectorise a loop that calls libm).
 """
 
 from __future__ import annotations
@@ -36,6 +45,7 @@ from numpy.polynomial import chebyshev as cheb
 from numpy.polynomial import polynomial as poly
 
 XI_MIN = 0.1
+XI_DEEP = 0.7
 XI_MAX = 8.0
 Y_MAX = XI_MAX - 1.0
 
@@ -111,6 +121,20 @@ def pressure_fit(n: float, degree: int = 5, nodes: int = 400) -> tuple[float, ..
     return (float(a),) + tuple(float(c) for c in coef)
 
 
+@cache
+def rarefaction_fit(n: float, degree: int = 6, nodes: int = 400) -> tuple[float, tuple[float, ...]]:
+    """(s_c, h_k) of H(s) = s^(2 a) = sum_k h_k (s - s_c)^k for s = sqrt(xi), xi in [XI_MIN, XI_DEEP]:
+    a Chebyshev least-squares fit weighted for relative error, centred at the interval's middle s_c."""
+    a = 2.0 / (n - 1.0)
+    lo, hi = np.sqrt(XI_MIN), np.sqrt(XI_DEEP)
+    t = np.cos(np.pi * (np.arange(nodes) + 0.5) / nodes)
+    s = 0.5 * (hi + lo) + 0.5 * (hi - lo) * t
+    series = cheb.Chebyshev.fit(s, s ** (2.0 * a), degree, domain=[lo, hi], w=s ** (-2.0 * a))
+    centre = 0.5 * (hi + lo)
+    coef = series.convert(kind=np.polynomial.Polynomial, domain=[lo, hi], window=[lo - centre, hi - centre]).coef
+    return float(centre), tuple(float(c) for c in coef)
+
+
 def max_fit_error(n: float) -> dict[str, float]:
     """Largest relative error of each fit over its range (dense sampling)."""
     y = np.linspace(1e-3, Y_MAX, 5001)
@@ -120,6 +144,9 @@ def max_fit_error(n: float) -> dict[str, float]:
     xi = np.linspace(XI_MIN, XI_MAX, 5001)
     xi = xi[np.abs(xi - 1.0) > 1e-3]
     w = poly.polyval(np.sqrt(xi) - 1.0, pressure_fit(n))
-    return {"R": float(np.max(np.abs(r / ref["R"] - 1.0))), "T": float(np.max(np.abs(t / ref["T"] - 1.0))),
+    s = np.sqrt(np.linspace(XI_MIN, XI_DEEP, 5001))
+    centre, hc = rarefaction_fit(n)
+    h_err = float(np.max(np.abs(poly.polyval(s - centre, hc) / s ** (4.0 / (n - 1.0)) - 1.0)))
+    return {"H": h_err, "R": float(np.max(np.abs(r / ref["R"] - 1.0))), "T": float(np.max(np.abs(t / ref["T"] - 1.0))),
             "Phi": float(np.max(np.abs(phi / ref["Phi"] - 1.0))),
             "W": float(np.max(np.abs(w / exact_functions(xi, n)["W"] - 1.0)))}

@@ -211,16 +211,24 @@ def test_adaptive_random_pairs_against_exact(arch):
     check()
 
 
-@pytest.mark.xfail(strict=True, reason="known: p* 25.8 against 28.2 MPa (8.3%) for this double rarefaction; the "
-                   "error, 2.3 MPa, is 1.8e-5 of p_K + B: the solver forms p* + B on the Tait curve of the nearer "
-                   "side, from 125 GPa + B (likely the cause, not traced)")
-def test_adaptive_double_rarefaction_from_125_gpa(arch):
-    """Found by the random search of test_adaptive_random_pairs_against_exact (stop 19): both sides at
-    83.6-125 GPa moving apart at 2000 m/s; the star pressure (28 MPa) is 4e-4 of the pair's."""
+# Double rarefactions from tens of GPa to near 0 Pa, where p* is a small part of either side's p + B:
+# the random search found the first (stop 19: p* 25.8 against 28.2 MPa), a sweep of 1e5 random pairs
+# the others (20%, 15% and 13% off before the deep-rarefaction fit H of tait_fits).
+DEEP_RAREFACTIONS = [  # (p_l, u_l, p_r, u_r)
+    (125e9, -2000.0, 83642943118.17322, 2000.0),
+    (6.347e10, -1973.0, 8.808e10, 1386.0),
+    (5.634e10, -1641.0, 6.319e10, 1301.0),
+    (5.39e10, -1866.0, 4.763e10, 806.0),
+]
+
+
+def test_adaptive_deep_double_rarefactions(arch):
     use_backend(arch, "f64" if arch == "cpu" else "f32")
     eos = Tait(**TIN, p_cut=P_CUT)
-    row = (125e9, -2000.0, 83642943118.17322, 2000.0)
-    _check_adaptive(eos, [row], _solve(eos, "adaptive", [_row(eos, *row)]))
+    got = _solve(eos, "adaptive", [_row(eos, *r) for r in DEEP_RAREFACTIONS])
+    worst = _check_adaptive(eos, DEEP_RAREFACTIONS, got)
+    # measured: 3.3e-4 (f64), 6.5e-4 (f32: p* + B = 4 GPa carries 250 Pa of round-off, y_K more)
+    assert worst < (1e-3 if arch == "cpu" else 3e-3)
 
 
 def test_tait_fits_accuracy():
@@ -228,6 +236,7 @@ def test_tait_fits_accuracy():
     for n in (7.15, 7.0, 6.0):
         err = tait_fits.max_fit_error(n)
         assert err["R"] < 1e-4 and err["W"] < 2e-4 and err["Phi"] < 1e-3 and err["T"] < 1e-3, (n, err)
+        assert err["H"] < 3e-6, (n, err)  # deep rarefactions: relative error of p + B itself
     # the wave functions the fits stand for agree with exact.wave_function (shock branch)
     eos = Tait(**TIN, p_cut=P_CUT)
     rho_k = float(eos.density(1e9))

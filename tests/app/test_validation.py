@@ -22,6 +22,12 @@ def test_stability_cases(case):
     assert check.passed, check
 
 
+def test_adaptive_accuracy_on_random_pairs():
+    check = stability.adaptive_accuracy(quick=True)
+    assert check.passed, check
+    assert check.detail["pairs_over_0.5%"] == 0, check  # measured: none of 2e4 (2e5 in the full suite)
+
+
 def test_droplet_at_rest_and_jittered(monkeypatch):
     monkeypatch.setattr(stability, "_size", lambda quick: ["droplet.preset='custom'", "droplet.resolution=5.0"])
     for check in (stability.rest(True), stability.jitter(True), stability.rest(True, "pseudo_grid")):

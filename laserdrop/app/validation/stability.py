@@ -13,7 +13,9 @@
    and writes no NaN frame.
 8. riemann_states: random states for every in-kernel solver: finite, positive density, star
    pressure at or above p_cut, consistent flux for equal states.
-9. irregular: the pseudo-grid droplet at rest stays at rest, and the shock tube on an irregular
+9. adaptive_accuracy: the default solver against the exact one on random pairs over the whole range
+   (p_cut .. 125 GPa, +-2000 m/s): p* within 2% (1 MPa floor), u* within 0.2% of the pair's scale.
+10. irregular: the pseudo-grid droplet at rest stays at rest, and the shock tube on an irregular
    particle set keeps its error within 2x of the regular one.
 """
 
@@ -166,6 +168,36 @@ def riemann_states() -> Check:
                  "consistent for equal states (violations)", float(total), total == 0, bad)
 
 
+def adaptive_accuracy(quick: bool) -> Check:
+    """The random search that found the deep double rarefactions (stop 19): half the pressures uniform
+    in [p_cut, 125 GPa], half log-uniform in [1e-6, 125 GPa] Pa; velocities uniform in +-2000 m/s."""
+    from ...reference import tait_riemann as exact
+
+    eos = Tait(7300.0, 2000.0, 7.15, p_cut=-50e6)
+    rng = np.random.default_rng(1)
+    k = 20000 if quick else 200000
+    p = np.where(rng.integers(0, 2, (k, 2)) == 0, rng.uniform(-50e6, 1.25e11, (k, 2)),
+                 10.0 ** rng.uniform(-6.0, np.log10(1.25e11), (k, 2)))
+    u = rng.uniform(-2000.0, 2000.0, (k, 2))
+    rho = eos.density(p)
+    c = eos.sound_speed(rho)
+    p = eos.pressure_tait(rho)
+    rows = np.stack([rho[:, 0], u[:, 0], p[:, 0], c[:, 0], rho[:, 1], u[:, 1], p[:, 1], c[:, 1]], axis=1)
+    got = evaluate("adaptive", TaitFuncs(eos), rows)
+    err_p, err_u = np.empty(k), np.empty(k)
+    z0 = eos.rho0 * eos.c0
+    for i in range(k):
+        st = exact.star_state(rho[i, 0], u[i, 0], rho[i, 1], u[i, 1], eos)
+        err_p[i] = abs(got[i, 2] - st.p) / max(abs(st.p), 1e6)
+        err_u[i] = abs(got[i, 1] - st.u) / (abs(u[i, 0] - u[i, 1]) + abs(p[i, 0] - p[i, 1]) / z0 + 1.0)
+    w = int(np.argmax(err_p))
+    worst = {"p_l": float(p[w, 0]), "u_l": float(u[w, 0]), "p_r": float(p[w, 1]), "u_r": float(u[w, 1])}
+    return Check(S, "adaptive_accuracy", f"adaptive against exact, {k} random pairs (p_cut..125 GPa, +-2000 m/s): "
+                 "largest |p* error| / max(|p*|, 1 MPa) < 2%, u* error < 0.2% of the pair's scale",
+                 float(err_p.max()), bool(err_p.max() < 0.02 and err_u.max() < 2e-3),
+                 {"u_error": float(err_u.max()), "pairs_over_0.5%": int((err_p > 5e-3).sum()), "worst_pair": worst})
+
+
 def irregular(quick: bool) -> list[Check]:
     base = ["tube.particles=1000"]
     reg, _ = simulate(TUBE, base)
@@ -181,7 +213,7 @@ def suite(out: Path, quick: bool = False, **options) -> list[Check]:
     """Every stability case (``quick``: a smaller droplet and fewer steps)."""
     out.mkdir(parents=True, exist_ok=True)
     checks = [rest(quick), jitter(quick), galilean(quick), *extreme(quick), colliding(), violent_tension(),
-              unstable_step(), riemann_states(), *irregular(quick)]
+              unstable_step(), riemann_states(), adaptive_accuracy(quick), *irregular(quick)]
     for c in checks:
         print(f"  {c.name:18s} {c.value:.3g}  {'pass' if c.passed else 'FAIL'}")
     return checks

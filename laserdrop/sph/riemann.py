@@ -11,8 +11,9 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
   acoustic error < 0.05% of the jump) or a side is cavitated; otherwise the Tait two-rarefaction
   solution and one Newton step on the Tait wave curves, with fitted shock curves (tait_fits.py) so
   that the pair loop needs no pow/log/exp.  Within 0.5% of ``exact`` for jumps up to 125 GPa and
-  +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4; the worst of 4e5 random pairs 2.2e-3,
-  with a 1 MPa floor; deep double rarefactions to near 0 Pa need the p + B fit H of tait_fits).
+  +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4; the worst of 2e5 random pairs 4.4e-3,
+  with a 1 MPa floor, ``laserdrop validate --suite stability``; deep double rarefactions to near
+  0 Pa need the p + B fit H of tait_fits).
   Cost on the default droplet's flux pass at 20 ns, both solvers timed in one process on one state
   (``python bench/flux_ab.py``):
   1.30x acoustic with 2 threads, 1.32x with one (across processes this VM scatters by up to 1.5x);

@@ -193,7 +193,7 @@ def adaptive_accuracy(quick: bool) -> Check:
     w = int(np.argmax(err_p))
     worst = {"p_l": float(p[w, 0]), "u_l": float(u[w, 0]), "p_r": float(p[w, 1]), "u_r": float(u[w, 1])}
     return Check(S, "adaptive_accuracy", f"adaptive against exact, {k} random pairs (p_cut..125 GPa, +-2000 m/s): "
-                 "largest |p* error| / max(|p*|, 1 MPa) < 2%, u* error < 0.2% of the pair's scale",
+                 "largest abs(p* - p*_exact) / max(abs(p*_exact), 1 MPa) < 2%, u* error < 0.2% of the pair's scale",
                  float(err_p.max()), bool(err_p.max() < 0.02 and err_u.max() < 2e-3),
                  {"u_error": float(err_u.max()), "pairs_over_0.5%": int((err_p > 5e-3).sum()), "worst_pair": worst})
 

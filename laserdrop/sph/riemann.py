@@ -16,7 +16,8 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
   0 Pa need the p + B fit H of tait_fits).
   Cost on the default droplet's flux pass at 20 ns, both solvers timed in one process on one state
   (``python bench/flux_ab.py``):
-  1.30x acoustic with 2 threads, 1.32x with one (across processes this VM scatters by up to 1.5x);
+  1.30x acoustic with 2 threads, 1.32x with one (across processes this VM scatters by up to 1.5x;
+  1.39x at 20 ns and 1.45-1.49x at 2 ns on the AMD EPYC VM of stop 20, README Speed);
   6.8% of its pair entries are strong at t = 0, 24% after 3 steps.  Two passes (every pair with the
   acoustic solver, the strong ones again) measured 1.5x slower than one and were not kept.
 - ``exact`` (:func:`newton`): Newton iterations on f_L(p) + f_R(p) + u_R - u_L = 0 with the Tait shock

@@ -145,15 +145,20 @@ def unstable_step() -> Check:
                  "frame", float(len(frames)), stopped and named and clean, {"message": msg})
 
 
+def _pair_rows(eos: Tait, p: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Solver input rows (rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r) for pressures and velocities (k, 2)."""
+    rho = eos.density(p)
+    c = eos.sound_speed(rho)
+    return np.stack([rho[:, 0], u[:, 0], p[:, 0], c[:, 0], rho[:, 1], u[:, 1], p[:, 1], c[:, 1]], axis=1)
+
+
 def riemann_states() -> Check:
     eos = Tait(7300.0, 2000.0, 7.15, p_cut=-50e6)
     rng = np.random.default_rng(0)
     k = 4000
     p = np.concatenate([rng.uniform(-50e6, 1.25e11, (k, 2)), np.full((64, 2), -50e6)])
     u = rng.uniform(-2000.0, 2000.0, p.shape)
-    rho = eos.density(p)
-    c = eos.sound_speed(rho)
-    rows = np.stack([rho[:, 0], u[:, 0], p[:, 0], c[:, 0], rho[:, 1], u[:, 1], p[:, 1], c[:, 1]], axis=1)
+    rows = _pair_rows(eos, p, u)
     equal = np.concatenate([rows[:, :4], rows[:, :4]], axis=1)
     funcs, bad = TaitFuncs(eos), {}
     for name in RIEMANN:
@@ -180,9 +185,8 @@ def adaptive_accuracy(quick: bool) -> Check:
                  10.0 ** rng.uniform(-6.0, np.log10(1.25e11), (k, 2)))
     u = rng.uniform(-2000.0, 2000.0, (k, 2))
     rho = eos.density(p)
-    c = eos.sound_speed(rho)
-    p = eos.pressure_tait(rho)
-    rows = np.stack([rho[:, 0], u[:, 0], p[:, 0], c[:, 0], rho[:, 1], u[:, 1], p[:, 1], c[:, 1]], axis=1)
+    p = eos.pressure_tait(rho)  # the pressure of the density the exact solver is given
+    rows = _pair_rows(eos, p, u)
     got = evaluate("adaptive", TaitFuncs(eos), rows)
     err_p, err_u = np.empty(k), np.empty(k)
     z0 = eos.rho0 * eos.c0

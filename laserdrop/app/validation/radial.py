@@ -72,39 +72,47 @@ def _nearest(rows: list[dict[str, Any]], t: float) -> dict[str, Any]:
 Rows = list[dict[str, Any]]
 
 
-def implosion(dim: int, resolutions: list[float], frames: int, t_end: float) -> tuple[Rows, list[Check]]:
-    out = []
-    for res in resolutions:
-        sim, rows, samples = history(dim, res, [], frames, t_end, FOCUS_SAMPLES)
-        summ = sim.scene.finish(sim.t, sim.fields(), rows)
-        t_f = summ["focus"]["time_reference"]
-        ts, pcs = np.array([t for t, _ in samples]), np.array([p for _, p in samples])
-        t_sph = peak_time(ts, pcs, int(np.argmax(pcs)))
-        before, after = _nearest(rows, 0.75 * t_f), _nearest(rows, 1.5 * t_f)
-        out.append({"dim": dim, "resolution": res, "particles": sim.n, "steps": sim.steps,
-                    "l1_p_before": before["l1_pressure_jump"], "t_before": before["time"],
-                    "l1_p_after": after["l1_pressure_jump"], "t_after": after["time"],
-                    "l1_p_rel_before": before["l1_pressure"], "l1_p_rel_after": after["l1_pressure"],
-                    "focus_time": t_sph, "focus_time_reference": t_f, "focus_time_rel_err": abs(t_sph - t_f) / t_f,
-                    "focus_time_frames": summ["focus"]["time"], "focus_p_center": float(pcs.max()),
-                    "focus_p_center_reference": summ["focus"]["p_center_reference"],
-                    "isotropy_max": summ["errors"]["isotropy_max"]})
-        r = out[-1]
-        print(f"  implosion {dim}D R/dx={res:g} N={sim.n}: L1 p {r['l1_p_before']:.3f} / {r['l1_p_after']:.3f}, "
-              f"focus {r['focus_time'] * 1e9:.3f} ns (ref {t_f * 1e9:.3f})")
+def implosion_row(dim: int, res: float, frames: int, t_end: float) -> dict[str, Any]:
+    """One resolution of the implosion: its errors before and after the focus and its focus time."""
+    sim, rows, samples = history(dim, res, [], frames, t_end, FOCUS_SAMPLES)
+    summ = sim.scene.finish(sim.t, sim.fields(), rows)
+    t_f = summ["focus"]["time_reference"]
+    ts, pcs = np.array([t for t, _ in samples]), np.array([p for _, p in samples])
+    t_sph = peak_time(ts, pcs, int(np.argmax(pcs)))
+    before, after = _nearest(rows, 0.75 * t_f), _nearest(rows, 1.5 * t_f)
+    r = {"dim": dim, "resolution": res, "particles": sim.n, "steps": sim.steps,
+         "l1_p_before": before["l1_pressure_jump"], "t_before": before["time"],
+         "l1_p_after": after["l1_pressure_jump"], "t_after": after["time"],
+         "l1_p_rel_before": before["l1_pressure"], "l1_p_rel_after": after["l1_pressure"],
+         "focus_time": t_sph, "focus_time_reference": t_f, "focus_time_rel_err": abs(t_sph - t_f) / t_f,
+         "focus_time_frames": summ["focus"]["time"], "focus_p_center": float(pcs.max()),
+         "focus_p_center_reference": summ["focus"]["p_center_reference"],
+         "isotropy_max": summ["errors"]["isotropy_max"]}
+    print(f"  implosion {dim}D R/dx={res:g} N={sim.n}: L1 p {r['l1_p_before']:.3f} / {r['l1_p_after']:.3f}, "
+          f"focus {r['focus_time'] * 1e9:.3f} ns (ref {t_f * 1e9:.3f})")
+    return r
+
+
+def implosion_checks(dim: int, out: Rows) -> list[Check]:
+    """The checks of rows of :func:`implosion_row` (ascending resolution): the finest one's errors and
+    the observed rate over all."""
     fine = out[-1]
     n = np.array([r["resolution"] for r in out])
     rate = {k: observed_order(n, np.array([r[k] for r in out])) for k in ("l1_p_before", "l1_p_after")}
     extra = {"rate": rate, "l1_p_rel_before": fine["l1_p_rel_before"], "l1_p_rel_after": fine["l1_p_rel_after"]}
-    checks = [Check(S, f"implosion_{dim}d_before", f"{dim}D, {fine['particles']} particles: L1 pressure (r < 0.8 R, "
-                    "/ ring jump) before the focus < 3%", fine["l1_p_before"], fine["l1_p_before"] < 0.03, extra),
-              Check(S, f"implosion_{dim}d_after", f"{dim}D, {fine['particles']} particles: L1 pressure (r < 0.8 R, "
-                    "/ ring jump) after the focus < 3%", fine["l1_p_after"], fine["l1_p_after"] < 0.03, extra),
-              Check(S, f"implosion_{dim}d_focus", f"{dim}D: focus time within 3% of the reference",
-                    fine["focus_time_rel_err"], fine["focus_time_rel_err"] < 0.03),
-              Check(S, f"implosion_{dim}d_rate", f"{dim}D: L1 pressure falls with resolution (observed rate > 0)",
-                    min(rate.values()), min(rate.values()) > 0, rate)]
-    return out, checks
+    return [Check(S, f"implosion_{dim}d_before", f"{dim}D, {fine['particles']} particles: L1 pressure (r < 0.8 R, "
+                  "/ ring jump) before the focus < 3%", fine["l1_p_before"], fine["l1_p_before"] < 0.03, extra),
+            Check(S, f"implosion_{dim}d_after", f"{dim}D, {fine['particles']} particles: L1 pressure (r < 0.8 R, "
+                  "/ ring jump) after the focus < 3%", fine["l1_p_after"], fine["l1_p_after"] < 0.03, extra),
+            Check(S, f"implosion_{dim}d_focus", f"{dim}D: focus time within 3% of the reference",
+                  fine["focus_time_rel_err"], fine["focus_time_rel_err"] < 0.03),
+            Check(S, f"implosion_{dim}d_rate", f"{dim}D: L1 pressure falls with resolution (observed rate > 0)",
+                  min(rate.values()), min(rate.values()) > 0, rate)]
+
+
+def implosion(dim: int, resolutions: list[float], frames: int, t_end: float) -> tuple[Rows, list[Check]]:
+    out = [implosion_row(dim, res, frames, t_end) for res in resolutions]
+    return out, implosion_checks(dim, out)
 
 
 def expansion(dim: int, resolution: float, frames: int, t_end: float) -> tuple[Rows, list[Check]]:

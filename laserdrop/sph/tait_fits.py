@@ -127,10 +127,10 @@ def rarefaction_fit(n: float, degree: int = 6, nodes: int = 400) -> tuple[float,
     a Chebyshev least-squares fit weighted for relative error, centred at the interval's middle s_c."""
     a = 2.0 / (n - 1.0)
     lo, hi = np.sqrt(XI_MIN), np.sqrt(XI_DEEP)
-    t = np.cos(np.pi * (np.arange(nodes) + 0.5) / nodes)
-    s = 0.5 * (hi + lo) + 0.5 * (hi - lo) * t
-    series = cheb.Chebyshev.fit(s, s ** (2.0 * a), degree, domain=[lo, hi], w=s ** (-2.0 * a))
     centre = 0.5 * (hi + lo)
+    t = np.cos(np.pi * (np.arange(nodes) + 0.5) / nodes)
+    s = centre + 0.5 * (hi - lo) * t
+    series = cheb.Chebyshev.fit(s, s ** (2.0 * a), degree, domain=[lo, hi], w=s ** (-2.0 * a))
     coef = series.convert(kind=np.polynomial.Polynomial, domain=[lo, hi], window=[lo - centre, hi - centre]).coef
     return float(centre), tuple(float(c) for c in coef)
 

@@ -1,5 +1,6 @@
 """Before/after of the flux pass in one process, on one droplet state: the low-noise way to compare
-two versions of the pair loop on this VM (the same pass differs by up to 1.5x between processes).
+two versions of the pair loop (on a shared 2-core machine the same pass can differ by 1.5x between
+processes, far less between two calls in one process).
 
     python bench/flux_ab.py BEFORE [AFTER] [THREADS] [PRESET] [TIME_S] [SOLVERS]
         (defaults: AFTER = the working tree, 2 threads, coarser, 20e-9, "adaptive,acoustic")

@@ -3,10 +3,10 @@
     python bench/implosion_3d.py [RESOLUTIONS] [THREADS] [OUT] [EARLIER_CSV]
         (defaults: "29,41,58", 2, runs/implosion_3d; EARLIER_CSV: rows of an earlier run to add)
 
-`laserdrop validate` (full) runs the spherical implosion at R/dx = 15, 20, 29 (14k to 102k
-particles) and its 3D checks fail there (L1 pressure before the focus 4.3% > 3%, focus time 9.5% late
-> 3%).  This runs the same measure (:func:`laserdrop.app.validation.radial.implosion_row`: 40 frames
-to 9 ns, the focus from 121 centre-pressure samples) at the resolutions given, cpu, f64, writes
+`laserdrop validate` (full) runs the spherical implosion at three resolutions; its 3D checks are
+resolution-limited (docs/validation.md).  This runs the same measure
+(:func:`laserdrop.app.validation.radial.implosion_row`: 40 frames to 9 ns, the focus from 121
+centre-pressure samples) at the resolutions given, cpu, f64, writes
 ``implosion_3d.{csv,md}`` (with the earlier rows, if given) and prints the checks as validate judges
 them at the finest resolution, with the rate over all rows.
 """

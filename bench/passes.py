@@ -4,7 +4,7 @@ is no ablated layer and no cavitation yet).
     python bench/passes.py [THREADS] [PRESET] [TIME_S]     (defaults: 2, coarser, 20e-9)
 
 Advances the default droplet (cpu, f64) to TIME_S, then times every pass after ``ti.sync()``, the
-median of 10 calls after one untimed call: the neighbour list, the gradients, the transport
+median of 10 calls after one untimed call: the mirror ghosts and the neighbour list, the gradients, the transport
 velocity, the flux pass, a plain density summation over the same list (the floor of a pair loop),
 the update, the stable step, and a whole step of dt = 0.
 """
@@ -42,7 +42,7 @@ def main() -> None:
     sim.advance_to(t_state)
     ps, sch, nl = sim.ps, sim.scheme, sim.nl
     summation = DensitySummation(ps, kernels.make(cfg["scheme"]["kernel"], 3), nl)
-    passes = {"neighbour list": lambda: nl.build(ps.x, ps.support, ps.n), "gradients": lambda: sch.gradients(0.0),
+    passes = {"ghosts, neighbour list": sim.prepare, "gradients": lambda: sch.gradients(0.0),
               "transport velocity": sch.transport.complete if sch.shifting else (lambda: None),
               "flux pass": sch.fluxes,
               "density summation": summation.run, "update (dt = 0)": lambda: sim.integrator.update(0.0),

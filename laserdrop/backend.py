@@ -4,6 +4,15 @@ Taichi falls back silently: ``ti.cuda`` on a machine without CUDA starts on x64,
 Mesa lavapipe on a CPU machine.  :func:`init` asks for one arch explicitly, reads back the arch
 Taichi really started on and refuses any difference.  It also checks that ``f64`` really computes in
 double precision on the chosen device (a probe kernel), so a backend without f64 is refused up front.
+
+The default precision is chosen per backend (:data:`DEFAULT_PRECISION`): f64 on the cpu (the validated
+default; f32 saves ~15% there), f32 on the GPU backends, where f64 runs at a fraction of the f32 rate
+(1/2 on an H100, 1/32-1/64 on consumer cards) and Vulkan shaders have no 64-bit pow.  In f32 the
+conservation check reads a relative mass drift of ~1e-8..1e-7 (round-off of the sums), not ~1e-15.
+
+:func:`read` is the one way the time-stepping code copies device data to the host: each call is a
+blocking device-to-host transfer (a sync on a GPU), and :func:`host_reads` counts them, so the
+reads per step are measured, not assumed.
 """
 
 
@@ -13,6 +22,7 @@ from .errors import BackendError
 
 ARCHS = ("cpu", "vulkan", "cuda")
 PRECISIONS = ("f32", "f64")
+DEFAULT_PRECISION = {"cpu": "f64", "vulkan": "f32", "cuda": "f32"}  # when a run does not ask for one
 
 # What Taichi reports for each arch we ask for (x64 and arm64 are both "cpu").
 _ACCEPTED = {"cpu": {"x64", "arm64"}, "vulkan": {"vulkan"}, "cuda": {"cuda"}}
@@ -42,15 +52,18 @@ def current() -> Backend:
     return _current
 
 
-def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
+def init(arch: str = "cpu", precision: str | None = None, threads: int | None = None,
          debug: bool = False, quiet: bool = True) -> Backend:
-    """Start Taichi on ``arch`` with default float ``precision``; refuse silent fallbacks.
+    """Start Taichi on ``arch`` with default float ``precision`` (None: :data:`DEFAULT_PRECISION` of the
+    arch); refuse silent fallbacks.
 
     Calling it again with the same arguments is a no-op; with different ones Taichi is reset.
     """
     global _current
     if arch not in ARCHS:
         raise BackendError(f"arch={arch!r} is not allowed; choose one of {', '.join(ARCHS)}")
+    if precision is None:
+        precision = DEFAULT_PRECISION[arch]
     if precision not in PRECISIONS:
         raise BackendError(f"precision={precision!r} is not allowed; choose one of {', '.join(PRECISIONS)}")
     if threads is not None and threads < 1:
@@ -117,3 +130,18 @@ def sync() -> None:
     import taichi as ti
 
     ti.sync()
+
+
+_reads = 0  # device-to-host reads made through read()
+
+
+def read(field):
+    """``field.to_numpy()``, counted: a blocking device-to-host copy (see :func:`host_reads`)."""
+    global _reads
+    _reads += 1
+    return field.to_numpy()
+
+
+def host_reads() -> int:
+    """Number of :func:`read` calls so far in this process."""
+    return _reads

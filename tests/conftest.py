@@ -41,3 +41,48 @@ def use_backend(arch: str, precision: str = "f64", threads: int | None = None):
 def arch(request) -> str:
     """Parametrise a test over the backends this machine has."""
     return request.param
+
+
+# The long tests of tests/sph and tests/scenes, by node-id prefix: marked slow here, so that the daily
+# tier (pytest -m "not slow") leaves them out like the ones marked @pytest.mark.slow in their own
+# files; CI runs them all.
+SLOW = (
+    "tests/sph/test_scheme.py::test_pair_flux_is_antisymmetric_bitwise[",  # all but one case (below)
+    "tests/sph/test_scheme.py::test_coincident_particles_give_finite_rates",
+    "tests/sph/test_neighbors.py::test_matches_brute_force",
+    "tests/sph/test_time_step.py::test_a_translating_droplet_takes_the_steps_of_one_at_rest",
+    "tests/sph/test_riemann.py::test_adaptive_random_pairs_against_exact",
+    "tests/sph/test_riemann.py::test_properties",
+    "tests/scenes/test_implosion.py::test_cavitated_core_seen_past_an_empty_centre_bin",
+    "tests/scenes/test_implosion.py::test_implosion_3d_and_expansion_against_the_radial_reference",
+    "tests/scenes/test_shock_tube.py::test_error_falls_with_resolution",
+    "tests/scenes/test_shock_tube.py::test_every_riemann_solver_runs_the_tube",
+    "tests/scenes/test_shock_tube.py::test_tension_is_held_and_the_cavity_opens_at_its_exact_width",
+    "tests/scenes/test_shock_tube.py::test_mirror_symmetry",
+    "tests/scenes/test_shock_tube.py::test_vulkan_agrees_with_cpu_f32",
+    "tests/scenes/test_shock_tube.py::test_dilute_cavitated_liquid_hitting_liquid_stays_positive",
+    "tests/scenes/test_shock_tube.py::test_muscl_accurate_and_better_than_godunov",
+    "tests/scenes/test_droplet.py::test_droplet_run_writes_timeline_probe_and_frames",
+    "tests/scenes/test_droplet.py::test_f32_follows_f64",
+    "tests/scenes/test_droplet.py::test_without_opengl_the_run_leaves_the_3d_views_out_with_a_warning",
+    "tests/scenes/test_droplet.py::test_conservation_and_symmetry_about_z",
+    "tests/scenes/test_droplet_analysis.py::test_pseudo_grid_droplet_at_rest_stays_at_rest",
+    "tests/scenes/test_implosion.py::test_the_radial_reference_is_shared_by_resolutions_and_only_by_them",
+    "tests/sph/test_neighbors.py::test_device_grid_is_the_host_grid_bit_for_bit",
+    "tests/sph/test_neighbors.py::test_multi_level_scan_and_tree",
+    "tests/sph/test_time_step.py::test_neighbour_errors_are_raised_from_the_report",
+    "tests/sph/test_axisymmetric.py::test_small_axisymmetric_implosion_against_the_spherical_reference",
+    "tests/sph/test_mirror.py::test_symmetric_run_outputs_show_the_whole_body",
+    "tests/sph/test_mirror.py::test_implosion_quadrant_and_octant_equal_full",
+    "tests/sph/test_mirror.py::test_ghost_slots_grow_and_the_step_is_redone",
+)
+FAST_CASE = "[adaptive-muscl-cpu]"  # the one pair-flux case the daily tier keeps
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        nid = item.nodeid
+        hit = next((p for p in SLOW if nid.startswith(p)), None)
+        if hit is None or (hit.endswith("bitwise[") and nid.endswith(FAST_CASE)):
+            continue
+        item.add_marker(pytest.mark.slow)

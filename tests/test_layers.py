@@ -120,7 +120,7 @@ def test_the_walk_sees_imports():
     """The checks above are only as good as the import walk: it must find known edges."""
     assert "laserdrop.sph.eos" in GRAPH["laserdrop.reference.tait_riemann"]
     assert "laserdrop.io.atomic" in GRAPH["laserdrop.io.vtk"]
-    assert "laserdrop.sph.kernels" in GRAPH["laserdrop.analysis.probes"]  # a lazy import inside a function
+    assert "laserdrop.app.runner" in GRAPH["laserdrop.app.cli"]  # a lazy import inside a function
 
 
 def test_no_module_is_too_long():

@@ -3,23 +3,33 @@
 Shared by the hollow (:mod:`laserdrop.analysis.hollow`) and the cavitation measure
 (:mod:`laserdrop.analysis.cavitation`).  numpy / scipy, float64, SI units; no Taichi.
 
-Definitions (every length in units of the particle size ``size`` = s [m], so that the measures do not
-change their meaning with resolution; a scene passes its nominal spacing, e.g. (mean volume)^(1/3)):
+Two kinds of length.  The *thresholds* of the measures are in metres, so that the same feature is
+classified the same way at every resolution: the probe radius here, the bulk depth and the cavity
+link in :mod:`~laserdrop.analysis.cavitation` and :mod:`~laserdrop.analysis.hollow`.  The
+*discretisation* is in units of the particle size ``size`` = s [m] (a scene passes its nominal
+spacing, e.g. (mean volume)^(1/3)): the voxel edge, the liquid radius of a particle, the smallest
+hollow.  Every metre threshold is measured from the particles' cell walls, half a size from their
+centres, so that the discretisation's own reach (the liquid radius) is taken out of it.
 
 - *liquid*: a voxel whose centre lies within ``radius_factor`` x s_i of some particle i, with
   s_i = w_i^(1/dim) the particle's own size from its SPH volume w_i (a stretched, cavitated particle
   claims its larger volume).  Voxel edge ``voxel_factor`` x s (default 0.5 s).
-- *outside*: the empty space a probe ball of radius ``probe_factor`` x s reaches from the grid border
-  without touching liquid (union of all such balls), together with every empty region it cannot
-  reach whose boundary is more than ``max_open`` open to it (:func:`open_regions`).  With probe 0 this
-  is the plain flood fill of the empty voxels; a probe of radius r does not pass through a pinhole
-  narrower than about 2 r, so a broken liquid shell still encloses its hollow, while a porous cover
-  (the sparse ablating layer above the spalled surface) does not enclose the gap under it.
-- *depth* of a point: its distance to the free surface, taken half a particle size outside the
-  outermost particle centres (the cell walls): distance from the centre of its voxel to the nearest
-  outside voxel centre (Euclidean) minus (radius_factor - 1/2) s, floored at 0.
-  The outermost layer of an intact lattice ball has depth ~0.5 s; a particle at radius r lies at
-  R - r within 0.9 s (tested: the voxel read-out and the stair steps of the lattice surface).
+- *outside*: the empty space a probe ball of radius ``probe`` [m] reaches from the grid border
+  without touching a cell wall (union of all such balls), together with every empty region it cannot
+  reach whose boundary is more than ``max_open`` open to it (:func:`open_regions`).  On the voxels
+  the ball moves in the space outside the liquid stamps, which reach (radius_factor - 1/2) s past
+  the cell walls, so its voxel radius is (probe - (radius_factor - 1/2) s) / voxel + 1/2 (the half
+  voxel: a ball of voxel radius q fits through a slot of more than 2 q - 1 empty voxels); it passes an
+  opening wider than about 2 ``probe`` between cell walls at every resolution, as long as the stamps
+  leave the opening empty (openings narrower than 2 (radius_factor - 1/2) s are closed by the
+  stamps).  With probe 0 the outside is the plain flood fill of the empty voxels.  A broken liquid
+  shell still encloses its hollow, while a porous cover (the sparse ablating layer above the spalled
+  surface) does not enclose the gap under it.
+- *depth* of a point: its distance to the free surface, taken at the cell walls half a particle size
+  outside the outermost particle centres: distance from the centre of its voxel to the nearest
+  outside voxel centre (Euclidean) minus (radius_factor - 1/2) s, floored at 0.  The outermost layer
+  of an intact lattice ball has depth ~0.5 s; a particle at radius r lies at R - r within 0.9 s
+  (tested: the voxel read-out and the stair steps of the lattice surface).
 """
 
 from __future__ import annotations
@@ -43,16 +53,22 @@ RADIUS_FACTOR = 1.2
 #: Voxel edge in units of the particle size: 8 voxels = one particle volume.
 VOXEL_FACTOR = 0.5
 
-#: Probe-ball radius in units of the particle size (see the module docstring).  A probe of 1 s closes
-#: gaps up to about 2 s wide: measured on the droplet (lattice, 120k particles), the emptied shell at
-#: 70 ns has such openings, a flood fill (probe 0) reads no hollow, the probe 13400 um^3.
-PROBE_FACTOR = 1.0
+#: Probe-ball radius [m], from the cell walls (see the module docstring): openings narrower than about
+#: 2 x 1.2 um between cell walls do not open a shell.  The value is a probe of one particle size (2
+#: voxels in the stamped grid) on the droplet's ``fine`` preset (dx = 0.817 um, 120k particles) in
+#: these terms: (2 - 1/2) voxels + (radius_factor - 1/2) dx = 1.45 dx = 1.19 um.  Measured there, the
+#: emptied shell at 70 ns has such openings, a flood fill (probe 0) reads no hollow, the probe 13400 um^3.
+PROBE = 1.2e-6
 
 #: Largest open part of an enclosed region's boundary (see :func:`open_regions`).  Measured: a hollow
 #: behind pinholes or gaps narrower than the probe has 0.1-0.4 % of its boundary facing the outside;
-#: the gap under the sparse ablating laser layer (3-9 ns), which a probe of 1 s cannot enter either,
+#: the gap under the sparse ablating laser layer (3-9 ns), which the probe cannot enter either,
 #: 6-26 %; the grooves of a lattice surface more.  2 % lies between.
 MAX_OPEN = 0.02
+
+
+#: Above this many points :meth:`VoxelBody.distance` reads a distance transform instead of querying the rim.
+TREE_POINTS = 20_000
 
 
 class VoxelBody(NamedTuple):
@@ -73,10 +89,15 @@ class VoxelBody(NamedTuple):
         The nearest outside voxel of any voxel is a rim voxel (from any other outside voxel a step
         along the axis of the largest offset leads to an outside voxel nearer by), so this equals the
         Euclidean distance transform of ``~outside`` read at ``idx``, at the cost of a tree query per
-        point instead of a transform of the whole grid (0.23 s a frame for the default droplet)."""
+        point instead of a transform of the whole grid (0.23 s a frame for the default droplet).  For
+        more than :data:`TREE_POINTS` points the transform itself is cheaper: a point deep inside a
+        near-spherical body has almost every rim voxel at nearly its own distance, and the tree visits
+        most of them (measured: 14 s for 38k voxels of a central hollow against 26k rim voxels)."""
         idx = tuple(np.asarray(a).ravel() for a in idx)
         d = np.full(idx[0].size, np.inf)
-        if self.rim.n > 0:
+        if idx[0].size > TREE_POINTS and self.rim.n > 0:
+            d = ndimage.distance_transform_edt(~self.outside)[idx]
+        elif self.rim.n > 0:
             d, _ = self.rim.query(np.stack(idx, axis=1).astype(np.float64), workers=-1)
         d[self.outside[idx]] = 0.0
         return (d * self.voxel).astype(np.float32)
@@ -156,9 +177,16 @@ def border_components(mask: np.ndarray) -> np.ndarray:
 
 
 def reachable(empty: np.ndarray, probe: float) -> np.ndarray:
-    """Voxels of ``empty`` a ball of radius ``probe`` [voxels] reaches from the border inside ``empty``."""
+    """Voxels of ``empty`` a ball of radius ``probe`` [voxels] reaches from the border inside ``empty``.
+
+    Morphological dilation with the :func:`ball` for balls up to 4 voxels; beyond, the same sets from
+    Euclidean distance transforms (whose cost does not grow with the ball)."""
     if probe <= 0.0:
         return border_components(empty)
+    if probe > 4.0:
+        r2 = probe * probe + 1e-9
+        centres = ndimage.distance_transform_edt(empty) ** 2 > r2  # where the whole ball fits
+        return (ndimage.distance_transform_edt(~border_components(centres)) ** 2 <= r2) & empty
     b = ball(probe, empty.ndim)
     centres = ~ndimage.binary_dilation(~empty, structure=b)  # where the whole ball fits
     return ndimage.binary_dilation(border_components(centres), structure=b) & empty
@@ -207,21 +235,35 @@ def open_regions(empty: np.ndarray, outside: np.ndarray, max_open: float) -> np.
     return porous[lab]
 
 
+def probe_voxels(probe: float, size: float, radius_factor: float = RADIUS_FACTOR,
+                 voxel_factor: float = VOXEL_FACTOR) -> float:
+    """Voxel radius of the probe ball of ``probe`` [m] (from the cell walls, module docstring); 0 for
+    ``probe`` 0 (flood fill)."""
+    if probe <= 0.0:
+        return 0.0
+    return max(probe - (radius_factor - 0.5) * size, 0.0) / (voxel_factor * size) + 0.5
+
+
 def voxel_body(
     positions: np.ndarray,
     volumes: np.ndarray,
     size: float,
     radius_factor: float = RADIUS_FACTOR,
     voxel_factor: float = VOXEL_FACTOR,
-    probe_factor: float = PROBE_FACTOR,
+    probe: float = PROBE,
     max_voxels: float = 2e8,
     max_open: float = MAX_OPEN,
 ) -> VoxelBody:
-    """Voxelise a particle cloud (positions (N, dim) [m], SPH volumes (N,) [m^dim]).
+    """Voxelise a particle cloud (positions (N, dim) [m], SPH volumes (N,) [m^dim]), particle size
+    ``size`` [m], probe radius ``probe`` [m].
 
     See the module docstring for liquid, outside and depth.  The grid spans the particles plus their
     liquid radius, the probe diameter and two voxels; a grid above ``max_voxels`` raises ValueError
-    (leave far-flying particles out first).
+    (leave far-flying particles out first).  Voxel centres lie at (k + 1/2) x voxel about the origin
+    whatever the extent, so that two states of the same particles are voxelised alike (the hollow's
+    volume moves by ~0.5 % with a sub-voxel shift of the grid), a set-up symmetric about a coordinate
+    plane has a symmetric grid, and the voxels of the default edge (half a spacing) tile the cells of
+    a lattice at (i + 1/2) dx.
     """
     positions = np.asarray(positions, dtype=np.float64)
     volumes = np.asarray(volumes, dtype=np.float64)
@@ -230,15 +272,15 @@ def voxel_body(
     dim = positions.shape[1]
     voxel = voxel_factor * size
     radii = radius_factor * volumes ** (1.0 / dim)
-    pad = radii.max() + (2.0 * probe_factor * size) + 2.0 * voxel
-    lo = positions.min(axis=0) - pad
+    pad = radii.max() + 2.0 * probe + 2.0 * voxel
+    lo = (np.floor((positions.min(axis=0) - pad) / voxel) + 0.5) * voxel  # centres at (k + 1/2) voxel
     shape = tuple(int(s) for s in np.ceil((positions.max(axis=0) + pad - lo) / voxel).astype(np.int64) + 1)
     if math.prod(shape) > max_voxels:
         raise ValueError(f"voxel grid {shape} has more than max_voxels={max_voxels:.3g} voxels; leave far "
                          "particles out (bounds) or raise max_voxels")
     liquid = stamp(positions, radii, lo, voxel, shape)
-    outside = reachable(~liquid, probe_factor * size / voxel)
-    if probe_factor > 0.0:
+    outside = reachable(~liquid, probe_voxels(probe, size, radius_factor, voxel_factor))
+    if probe > 0.0:
         outside |= open_regions(~liquid, outside, max_open)
     face = ndimage.generate_binary_structure(dim, 1)
     rim = outside & ndimage.binary_dilation(~outside, structure=face)

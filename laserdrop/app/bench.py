@@ -7,17 +7,22 @@ both sides), compile time and an error.  Timings are taken after ``ti.sync()``; 
 
 * ``shock_tube``: 10 GPa | 0 Pa over particle counts x order x Riemann solver x precision, each run
   to its end time; error = relative L1 density against the exact solution.
-* ``droplet``: the resolution presets; timed steps with the time of each pass (neighbours,
-  gradients, fluxes, update) and of a plain density-summation pass over the same neighbour list (the
-  floor of any pair loop); in the full mode each preset is also run to the probe time (9 ns) and its
-  error is the L1 difference of the line probe against the finest preset run.
+* ``droplet``: the resolution presets of ``scenes/droplet.toml`` (the mirrored quarter); timed steps
+  with the time of each pass (ghosts and neighbours, gradients, fluxes, update, the step's report)
+  and of a plain density-summation pass over the same neighbour list (the floor of any pair loop); in
+  the full mode each preset is also run to the probe time (9 ns) and its error is the L1 difference
+  of the line probe against the finest preset run.  ``big``: the quarter at R/dx = 124, about 2
+  million simulated particles (8 million in the body), for the pair rate of a GPU.
 * ``implosion``: the default implosion (a 10 GPa ring converging on the centre of a tin disc, 3D: a
   ball) at three resolutions (quick: 2D R/dx = 20, 28, 40; full: 2D 57, 80, 113 and 3D 15, 20, 29, as
   ``laserdrop validate``), each run to 0.75 of the radial reference's focus time; error = L1 pressure
   (r < 0.8 R, relative to the ring's jump) against the 1D radial reference, with the observed order.
 
 A case whose run stops (the watchdog's PhysicsError) stays in the tables as a row marked ``FAILED``
-with the message, without numbers, and the bench goes on.
+with the message, without numbers, and the bench goes on.  Every row carries ``host_reads_per_step``,
+the device-to-host reads of its time loop (:func:`laserdrop.backend.read`), measured.  ``bench/gpu.sh``
+runs the cases one process each (:mod:`laserdrop.app.bench_worker`), so that one case that hangs or
+crashes cannot take the others with it.
 
 Writes (:mod:`laserdrop.app.bench_report`) ``bench.csv``, ``bench.json``, ``bench.md``, one chart of
 error against wall time per error measure (one marker per configuration, the Pareto front drawn):
@@ -89,59 +94,112 @@ def tube_row(n: int, order: str, riemann: str) -> tuple[dict[str, Any], np.ndarr
     row = _base_row(sim, f"shock_tube_{n}")
     row.update({"steps": sim.steps, "wall_s": wall, "compile_s": max(first - steady, 0.0),
                 "particle_steps_per_s": sim.n * sim.steps / wall, "pair_interactions_per_s": sim.pairs / wall,
+                "host_reads_per_step": sim.host_reads_per_step,
                 "error": sim.scene.errors(f, sim.t)["l1_density"], "error_name": "L1 density vs exact"})
     return row, f["density"]
 
 
-def droplet_row(preset: str, steps: int) -> dict[str, Any]:
-    """Timed steps of a droplet preset, with the time of each pass and the density-summation floor."""
+def _passes(sim: Simulation, steps: int) -> dict[str, Any]:
+    """Time each pass of a step on the current state (5 calls each), then ``steps`` whole steps of a
+    quarter of the stable step: ms per step, pair rates, host reads per step."""
     from ..sph import kernels
     from ..sph.summation import DensitySummation
 
-    cfg = scenes.resolve({"scene": "droplet"}, _preset_overrides(preset))
-    sim = Simulation(cfg)
-    t0 = time.perf_counter()
-    dt = sim.stable_dt()
-    sim.step(0.25 * dt)
-    backend.sync()
-    first = time.perf_counter() - t0
     sch, ps, integ = sim.scheme, sim.ps, sim.integrator
-    summ = DensitySummation(ps, kernels.make(cfg["scheme"]["kernel"], 3), sim.nl)
+    summ = DensitySummation(ps, kernels.make(sim.cfg["scheme"]["kernel"], sim.dim), sim.nl)
+    sim.stable_dt()  # ghosts and neighbours of this state
     summ.run()
-    passes = {"neighbors_ms": _timed(lambda: sim.nl.build(ps.x, ps.support, ps.n), 5) * 1e3,
+    passes = {"neighbors_ms": _timed(sim.prepare, 5) * 1e3,  # mirror ghosts and the neighbour list, on the device
               "gradients_ms": _timed(lambda: sch.gradients(0.0), 5) * 1e3 if sch.muscl else 0.0,
               "fluxes_ms": _timed(sch.fluxes, 5) * 1e3, "summation_ms": _timed(summ.run, 5) * 1e3,
               "update_ms": _timed(lambda: integ.update(0.0), 5) * 1e3,
-              "stable_dt_ms": _timed(integ.stable_dt, 5) * 1e3}
-    pairs = sim.nl.pairs()
+              "stable_dt_ms": _timed(integ.stable_dt, 5) * 1e3}  # the step's report, with its one read
+    sim.stable_dt()
+    pairs = sim.integrator.last["pairs"]
+    reads = backend.host_reads()
     step = _timed(lambda: sim.step(0.25 * sim.stable_dt()), steps)
+    return {"timed_steps": steps, "ms_per_step": step * 1e3, "timed_particle_steps_per_s": sim.n / step,
+            "timed_pair_interactions_per_s": pairs / step,
+            "timed_host_reads_per_step": (backend.host_reads() - reads) / steps,
+            "pairs_per_step": pairs, "flux_pairs_per_s": pairs / (passes["fluxes_ms"] * 1e-3),
+            "flux_over_summation": passes["fluxes_ms"] / passes["summation_ms"], **passes}
+
+
+def droplet_row(preset: str, steps: int) -> tuple[dict[str, Any], np.ndarray]:
+    """Timed steps of a droplet preset from its set-up, with the time of each pass and the density-summation
+    floor; the density of the simulated particles after them (for the backend table)."""
+    sim = Simulation(scenes.load("droplet", _preset_overrides(preset)))
+    t0 = time.perf_counter()
+    sim.step(0.25 * sim.stable_dt())
+    backend.sync()
+    first = time.perf_counter() - t0
+    p = _passes(sim, steps)
+    step = p["ms_per_step"] * 1e-3
     row = _base_row(sim, f"droplet_{preset}")
-    row.update({"steps": steps, "wall_s": step * steps, "compile_s": max(first - step, 0.0), "ms_per_step": step * 1e3,
-                "particle_steps_per_s": sim.n / step, "pair_interactions_per_s": pairs / step,
-                "pairs_per_step": pairs, "flux_pairs_per_s": pairs / (passes["fluxes_ms"] * 1e-3),
-                "flux_over_summation": passes["fluxes_ms"] / passes["summation_ms"], **passes,
-                "error": float("nan"), "error_name": ""})
-    return row
+    row.update({"steps": steps, "wall_s": step * steps, "compile_s": max(first - step, 0.0),
+                "particle_steps_per_s": p["timed_particle_steps_per_s"],
+                "pair_interactions_per_s": p["timed_pair_interactions_per_s"],
+                "host_reads_per_step": p["timed_host_reads_per_step"], **p, "error": float("nan"), "error_name": ""})
+    return row, sim.fields(whole=False)["density"]
 
 
-def droplet_probe(preset: str, to_end: bool = False) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+def droplet_case(preset: str, steps: int) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """A droplet preset run to its probe time (9 ns: wall time, pair rate, the line probe for the error),
+    then its passes and ``steps`` timed steps on that state (shocks and cavities present)."""
+    row, vals, sim = droplet_probe(preset, with_sim=True)
+    row.update(_passes(sim, steps))
+    vals["density"] = sim.fields(whole=False)["density"]
+    return row, vals
+
+
+def droplet_probe(preset: str, to_end: bool = False, budget: float | None = None, with_sim: bool = False):
     """A droplet preset run to its probe time (9 ns), or with ``to_end`` to 70 ns: wall time and the
-    line probe (for the error)."""
+    line probe (for the error); ``with_sim``: the simulation too.  With ``budget`` [s] of stepping, a run
+    to the end that would take longer stops there and its wall time to 70 ns is extrapolated (said so in
+    the row)."""
     from ..analysis.probes import line_probe
 
-    cfg = scenes.resolve({"scene": "droplet"}, _preset_overrides(preset))
+    cfg = scenes.load("droplet", _preset_overrides(preset))
     sim = Simulation(cfg)
     spec = sim.scene.probe()
-    first, steady = _first_and_steady(sim, cfg["time"]["end"] if to_end else spec.time)
+    t_end = cfg["time"]["end"] if to_end else spec.time
+    if budget is None:
+        first, steady = _first_and_steady(sim, t_end)
+    else:
+        first, steady = _first_and_steady_within(sim, t_end, budget)
     f = sim.fields()
     vals = line_probe(spec.points, f["x"], f["volume"], f["h"], {"pressure": f["pressure"],
                                                                  "density": f["density"]},
                       kernel=cfg["scheme"]["kernel"])
-    row = _base_row(sim, f"droplet_{preset}_to_{sim.t * 1e9:.0f}ns")
+    row = _base_row(sim, f"droplet_{preset}_to_{t_end * 1e9:.0f}ns")
     row.update({"steps": sim.steps, "wall_s": steady * sim.steps, "compile_s": max(first - steady, 0.0),
                 "particle_steps_per_s": sim.n * sim.steps / (steady * sim.steps),
-                "pair_interactions_per_s": sim.pairs / (steady * sim.steps)})
-    return row, vals
+                "pair_interactions_per_s": sim.pairs / (steady * sim.steps),
+                "host_reads_per_step": sim.host_reads_per_step, "sim_time_ns": sim.t * 1e9})
+    if sim.t < t_end * (1 - 1e-9):  # stopped by the budget: the wall time to t_end in proportion
+        row["wall_s"] = steady * sim.steps * t_end / sim.t
+        row["error_name"] = (f"wall_s extrapolated to {t_end * 1e9:.0f} ns from {sim.t * 1e9:.1f} ns "
+                             f"({sim.steps} steps in {steady * sim.steps:.1f} s)")
+    return (row, vals, sim) if with_sim else (row, vals)
+
+
+def _first_and_steady_within(sim: Simulation, t_end: float, budget: float) -> tuple[float, float]:
+    """As :func:`_first_and_steady`, but stepping stops after ``budget`` [s] of steady stepping."""
+    class _Spent(Exception):
+        pass
+
+    def check(s: Simulation) -> None:
+        if s.step_wall - inside > budget:
+            raise _Spent
+
+    t0 = time.perf_counter()
+    sim.advance_steps(1)
+    first, inside = time.perf_counter() - t0, sim.step_wall
+    try:
+        sim.advance_to(t_end, on_step=check)  # the steps of a whole run, stopped after any of them
+    except _Spent:
+        backend.sync()
+    return first, (sim.step_wall - inside) / max(sim.steps - 1, 1)
 
 
 IMPLOSION_BEFORE = 0.75  # the implosion's error is measured at this fraction of the reference's focus time
@@ -173,6 +231,7 @@ def implosion_row(dim: int, resolution: float, t_end: float) -> tuple[dict[str, 
     row = _base_row(sim, f"implosion_{dim}d_{resolution:g}")
     row.update({"steps": sim.steps, "wall_s": wall, "compile_s": max(first - steady, 0.0),
                 "particle_steps_per_s": sim.n * sim.steps / wall, "pair_interactions_per_s": sim.pairs / wall,
+                "host_reads_per_step": sim.host_reads_per_step,
                 "error": sim.scene.errors(sim.t, f)["l1_pressure_jump"],
                 "error_name": f"L1 pressure / ring jump vs radial reference at {IMPLOSION_BEFORE:g} t_focus"})
     return row, f["density"]
@@ -188,7 +247,7 @@ def _probe_errors(rows: list[dict[str, Any]], probes: list[dict[str, np.ndarray]
 
 
 MODES = ("quick", "full", "gpu")
-BIG_RESOLUTION = 78.0  # droplet.resolution (R / dx) of the ~2-million-particle droplet of the gpu mode
+BIG_RESOLUTION = 124.0  # droplet.resolution (R / dx) of the gpu mode's big case: the quarter has ~2.0M particles
 
 
 def _plan(mode: str) -> dict[str, Any]:
@@ -201,7 +260,7 @@ def _plan(mode: str) -> dict[str, Any]:
                 "implosions": {2: [20.0, 28.0, 40.0]}}
     if mode == "gpu":
         return {"counts": [], "orders": [], "riemann": [], "precisions": ["f32", "f64"],
-                "presets": ["coarser", "coarse", "fine", "finer", "big"], "steps": 50, "probes": [],
+                "presets": ["coarser", "coarse", "fine", "finer", "big"], "steps": 30, "probes": [],
                 "to_end": ["finer"], "implosions": {}}
     return {"counts": [250, 500, 1000, 2000, 4000, 8000], "orders": ["muscl", "godunov"],
             "riemann": list(RIEMANN_SOLVERS), "precisions": ["f64", "f32"],
@@ -254,10 +313,12 @@ def _cases(plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, np.nda
                 print(f"  {row['case']:18s} {row['particles']:7d} particles {row['wall_s']:7.3f} s  "
                       f"L1 p {row['error']:.3e}")
     for preset in plan["presets"]:
-        rows.append(droplet_row(preset, plan["steps"]))
-        r = rows[-1]
-        print(f"  {r['case']:18s} {r['ms_per_step']:.1f} ms/step  {r['pair_interactions_per_s']:.3g} pairs/s  "
-              f"flux/summation {r['flux_over_summation']:.1f}")
+        sch = scenes.load("droplet", _preset_overrides(preset))["scheme"]
+        r = _run_case(rows, results, (f"droplet_{preset}", 0, sch["order"], sch["riemann"]),
+                      partial(droplet_row, preset, plan["steps"]))
+        if r:
+            print(f"  {r['case']:18s} {r['ms_per_step']:.1f} ms/step  {r['pair_interactions_per_s']:.3g} pairs/s  "
+                  f"flux/summation {r['flux_over_summation']:.1f}  {r['host_reads_per_step']:g} host reads/step")
     probe_rows, probes = [], []
     for preset in plan["probes"]:
         row, vals = droplet_probe(preset)
@@ -268,7 +329,8 @@ def _cases(plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, np.nda
         rows += probe_rows
     for preset in plan["to_end"]:
         row, _ = droplet_probe(preset, to_end=True)
-        row.update({"error": float("nan"), "error_name": ""})
+        row["error"] = float("nan")
+        row.setdefault("error_name", "")
         rows.append(row)
         print(f"  {row['case']:18s} {row['wall_s']:.2f} s ({row['steps']} steps)")
     return rows, results

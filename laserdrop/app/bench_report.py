@@ -15,7 +15,7 @@ import numpy as np
 from ..io import tables
 from ..viz.charts import Series, line_chart
 
-FLOPS_PER_PAIR = {"muscl": 200, "godunov": 110}  # hand count of the flux pass (see README, speed)
+FLOPS_PER_PAIR = {"muscl": 200, "godunov": 110}  # hand count of the flux pass (docs/performance.md, roofline)
 BYTES_PER_PAIR = 23  # values read of the neighbour j per pair in the flux pass (x, h, w, state, gradients)
 
 
@@ -42,21 +42,32 @@ def device_name(arch: str) -> str:
 
 
 def backend_table(rows: list[dict[str, Any]], results: dict[tuple[str, str], dict[str, np.ndarray]],
-                   archs: list[str]) -> str:
-    """Speed ratio of every arch against the first, and the largest density difference between them."""
+                  archs: list[str]) -> str:
+    """Speed ratio of every arch against the first, and the largest density difference between them: at
+    the same precision, and at each arch's default precision (cpu f64 against cuda f32: what a run gets
+    without --precision)."""
+    from ..backend import DEFAULT_PRECISION
+
     lines = [f"| case | precision | arch | wall / {archs[0]} wall | max relative density difference vs {archs[0]} |",
              "|---|---|---|---|---|"]
-    base = {(r["case"], r["order"], r["riemann"], r["precision"]): r for r in rows if r["arch"] == archs[0]}
+    base = [r for r in rows if r["arch"] == archs[0] and np.isfinite(r.get("wall_s", float("nan")))]
     for r in rows:
-        key = (r["case"], r["order"], r["riemann"], r["precision"])
-        if r["arch"] == archs[0] or key not in base:
+        if r["arch"] == archs[0] or not np.isfinite(r.get("wall_s", float("nan"))):
             continue
-        name = f"{r['case']}/{r['order']}/{r['riemann']}"
-        a = results.get((archs[0], r["precision"]), {}).get(name)
-        b = results.get((r["arch"], r["precision"]), {}).get(name)
-        diff = float(np.abs(a - b).max() / np.abs(a).max()) if a is not None and b is not None else float("nan")
-        lines.append(f"| {name} | {r['precision']} | {r['arch']} | {r['wall_s'] / base[key]['wall_s']:.2f} | "
-                     f"{diff:.2e} |")
+        for b in base:
+            if (b["case"], b["order"], b["riemann"]) != (r["case"], r["order"], r["riemann"]):
+                continue
+            defaults = (r["precision"] == DEFAULT_PRECISION.get(r["arch"])
+                        and b["precision"] == DEFAULT_PRECISION.get(b["arch"]))
+            if b["precision"] != r["precision"] and not defaults:
+                continue
+            name = f"{r['case']}/{r['order']}/{r['riemann']}"
+            x = results.get((b["arch"], b["precision"]), {}).get(name)
+            y = results.get((r["arch"], r["precision"]), {}).get(name)
+            ok = x is not None and y is not None and x.shape == y.shape
+            diff = float(np.abs(x - y).max() / np.abs(x).max()) if ok else float("nan")
+            prec = r["precision"] if b["precision"] == r["precision"] else f"{r['precision']} vs {b['precision']}"
+            lines.append(f"| {name} | {prec} | {r['arch']} | {r['wall_s'] / b['wall_s']:.2f} | {diff:.2e} |")
     return "\n".join(lines) + "\n"
 
 
@@ -108,7 +119,7 @@ CHARTS = (("shock_tube", "speed_vs_error.png"), ("droplet", "speed_vs_error_drop
 
 def implosion_orders(rows: list[dict[str, Any]]) -> list[str]:
     """``- implosion_2d cpu f64: order 0.31 (R/dx 20-40)`` per dim, arch and precision with >= 2 resolutions."""
-    from ..analysis.errors import observed_order
+    from ..analysis.norms import observed_order
 
     groups: dict[tuple[str, str, str], list[tuple[float, float]]] = {}
     for r in rows:
@@ -126,12 +137,14 @@ def implosion_orders(rows: list[dict[str, Any]]) -> list[str]:
 
 def write_report(out: Path, rows: list[dict[str, Any]], results, archs: list[str]) -> None:
     cols = ["case", "arch", "device", "precision", "particles", "order", "riemann", "steps", "wall_s",
-            "particle_steps_per_s", "pair_interactions_per_s", "compile_s", "error", "error_name"]
+            "particle_steps_per_s", "pair_interactions_per_s", "host_reads_per_step", "compile_s", "error",
+            "error_name"]
     extra = ["ms_per_step", "neighbors_ms", "gradients_ms", "fluxes_ms", "update_ms", "stable_dt_ms", "summation_ms",
              "flux_pairs_per_s", "flux_over_summation"]
     tables.write_csv(out / "bench.csv", rows, cols + extra, precise=False)
     tables.write_json(out / "bench.json", {"machine": platform.node(), "rows": rows})
     fmt = {"wall_s": ".3g", "particle_steps_per_s": ".3g", "pair_interactions_per_s": ".3g", "compile_s": ".2f",
+           "host_reads_per_step": ".3g",
            "error": ".2e", "ms_per_step": ".1f", "neighbors_ms": ".1f", "gradients_ms": ".1f", "fluxes_ms": ".1f",
            "update_ms": ".1f", "stable_dt_ms": ".2f", "summation_ms": ".1f", "flux_pairs_per_s": ".3g",
            "flux_over_summation": ".1f"}

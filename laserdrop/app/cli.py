@@ -37,7 +37,8 @@ def _threads(text: str) -> int:
 def _backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arch", default="cpu", choices=("cpu", "vulkan", "cuda"),
                    help="Taichi backend (no silent fallback; default cpu)")
-    p.add_argument("--precision", default="f64", choices=("f32", "f64"), help="float precision (default f64)")
+    p.add_argument("--precision", default=None, choices=("f32", "f64"),
+                   help="float precision (default: f64 on cpu, f32 on cuda and vulkan)")
     p.add_argument("--threads", type=_threads, default=None,
                    help="CPU threads (default: all cores); --threads 1 makes runs bitwise reproducible")
     p.add_argument("--debug", action="store_true", help="show tracebacks; Taichi bounds checks on cpu")
@@ -56,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _run_parser(sub) -> None:
     r = sub.add_parser("run", help="run a scene file")
-    r.add_argument("scene", help="scene file (TOML), e.g. scenes/shock_tube.toml")
+    r.add_argument("scene", help="scene file (TOML), e.g. scenes/shock_tube.toml, or the name of a bundled scene: "
+                   "droplet, implosion, shock_tube (laserdrop scenes lists them)")
     r.add_argument("--out", default=None, help="run directory (default: <output.dir>/<scene file stem>)")
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key (TOML value), e.g. --set eos.p_cut=-1e8")
@@ -97,8 +99,8 @@ def _tool_parsers(sub) -> None:
                    "absent ones are skipped with a message")
     b.add_argument("--threads", type=_threads, default=None, help="CPU threads (default: all cores)")
 
-    s = sub.add_parser("scenes", help="list scene classes, preset files and all scene keys")
-    s.add_argument("--keys", action="store_true", help="print every key with its default and comment")
+    s = sub.add_parser("scenes", help="list the scene classes and the bundled scene and sweep files")
+    s.add_argument("--keys", action="store_true", help="print every scene key with its default and comment instead")
 
     re = sub.add_parser("render", help="re-render images and animations of a finished run")
     re.add_argument("run_dir")
@@ -110,7 +112,7 @@ def _tool_parsers(sub) -> None:
     re.add_argument("--rho-range", type=float, nargs=2, metavar=("LO", "HI"),
                     help="colour range of the 3D / 2D view field")
     re.add_argument("--views", default=None, help="comma-separated subset of the run's views (slice, view3d, "
-                    "cavity3d, profile, plot2d, radial_profile); default: all of them")
+                    "cavity3d, profile, plot2d, radial_profile; probe: the line-probe plot); default: all of them")
     re.add_argument("--no-animations", action="store_true")
 
     ex = sub.add_parser("export", help="convert a run's VTU frames to another format (meshio)")
@@ -125,7 +127,8 @@ def _sweep_parser(sub) -> None:
     """``laserdrop sweep``: the variants of a sweep file, in parallel processes or on a Dask cluster."""
     sw = sub.add_parser("sweep", help="run every variant of a sweep file (studies: scenes/studies/*.toml), "
                         "then write its tables and figures")
-    sw.add_argument("sweep", help="sweep file (TOML), e.g. scenes/studies/cutoff.toml")
+    sw.add_argument("sweep", help="sweep file (TOML), e.g. scenes/studies/cutoff.toml, or the name of a bundled "
+                    "study: cutoff, resolution, cfl (laserdrop scenes lists them)")
     sw.add_argument("--out", default=None, help="sweep folder (default: <output.dir>/<sweep file stem>); one run "
                     "directory per variant, named after its values")
     sw.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -139,11 +142,18 @@ def _sweep_parser(sub) -> None:
     sw.add_argument("--dry-run", action="store_true", help="list the variants and what would be done; run nothing")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
     sw.add_argument("--arch", default="cpu", choices=("cpu", "vulkan", "cuda"), help="Taichi backend (default cpu)")
-    sw.add_argument("--precision", default="f64", choices=("f32", "f64"), help="float precision (default f64)")
+    sw.add_argument("--precision", default=None, choices=("f32", "f64"),
+                    help="float precision (default: f64 on cpu, f32 on cuda and vulkan)")
     sw.add_argument("--threads", type=_threads, default=None,
                     help="CPU threads in all (default: all cores), split between the --jobs workers; with "
                          "--scheduler: threads of each variant (default: its machine's cores / its Dask threads)")
     sw.add_argument("--debug", action="store_true", help="show tracebacks")
+
+
+def _default_precision(arch: str) -> str:
+    from ..backend import DEFAULT_PRECISION
+
+    return DEFAULT_PRECISION[arch]
 
 
 def _init_backend(a):
@@ -185,7 +195,7 @@ def _resume_command(a, out: Path) -> str:
     parts += ["--preset", a.preset] if a.preset is not None else []
     if a.arch != "cpu":
         parts += ["--arch", a.arch]
-    if a.precision != "f64":
+    if a.precision not in (None, _default_precision(a.arch)):
         parts += ["--precision", a.precision]
     if a.threads is not None:
         parts += ["--threads", str(a.threads)]
@@ -221,10 +231,18 @@ def cmd_run(a) -> int:
     print(f"laserdrop: done: {summary['particles']} particles, {summary['steps']} steps, "
           f"t = {summary['sim_time']:.4g} s in {summary['wall_time']:.1f} s wall "
           f"({summary['particle_steps_per_second']:.3g} particle-steps/s); {out}/summary.json")
-    if "errors" in summary:
-        e = summary["errors"]
-        print(f"laserdrop: L1 density error vs exact: {e['l1_density']:.3e}")
+    errors = _errors_line(summary.get("errors"))
+    if errors:
+        print(f"laserdrop: errors against the scene's reference: {errors}")
     return 0
+
+
+def _errors_line(errors) -> str:
+    """The numbers of a summary's ``errors`` table (each scene names its own), as ``name value, ...``."""
+    if not isinstance(errors, dict):
+        return ""
+    return ", ".join(f"{k} {v}" if isinstance(v, int) else f"{k} {v:.3e}" for k, v in errors.items()
+                     if isinstance(v, (int, float)) and not isinstance(v, bool))
 
 
 def cmd_sweep(a) -> int:
@@ -234,23 +252,27 @@ def cmd_sweep(a) -> int:
 
 
 def cmd_scenes(a) -> int:
-    from ..config.load import PRESET_DIR
+    from ..config.load import PRESET_DIR, STUDY_DIR, bundled
     from ..config.schema import describe
     from ..scenes import SCENES
 
-    for name, cls in SCENES.items():
-        print(f"{name:14s} {cls.doc}")
-    if PRESET_DIR.is_dir():
-        print("\npreset scene files:")
-        for f in sorted(PRESET_DIR.glob("*.toml")):
-            print(f"  {f}")
-    if a.keys:
-        print()
+    if a.keys:  # docs/scenes.md holds this output (tests/app/test_docs_scenes.py keeps it current)
+        print("# the keys of every scene: key = default  # meaning")
         print("\n".join(describe()))
         for name, cls in SCENES.items():
             for sec, schema in cls.sections.items():
                 print(f"\n# [{sec}] (scene {name})")
                 print("\n".join(describe(schema, f"{sec}.")))
+        return 0
+    print("scene classes (the key `scene`):")
+    for name, cls in SCENES.items():
+        print(f"  {name:14s} {cls.doc}")
+    for what, folder, cmd in (("scene files", PRESET_DIR, "run"), ("studies (sweep files)", STUDY_DIR, "sweep")):
+        files = bundled(folder)
+        if files:
+            print(f"\nbundled {what}: laserdrop {cmd} NAME")
+            for stem, f in files.items():
+                print(f"  {stem:14s} {f}")
     return 0
 
 
@@ -280,7 +302,7 @@ def cmd_bench(a) -> int:
 
 
 def cmd_render(a) -> int:
-    from .views import rerender
+    from .render import rerender
 
     rd = Path(a.run_dir)
     for name, rng in (("--slab", a.slab), ("--p-range", a.p_range), ("--v-range", a.v_range),
@@ -312,6 +334,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help, or a one-line usage error (exit 2)
         return int(exc.code or 0)
     a.argv = argv
+    if getattr(a, "precision", "") is None:  # the backend's default (laserdrop.backend.DEFAULT_PRECISION)
+        a.precision = _default_precision(a.arch)
     debug = getattr(a, "debug", False)
     try:
         return {"run": cmd_run, "scenes": cmd_scenes, "validate": cmd_validate, "bench": cmd_bench,

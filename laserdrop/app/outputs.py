@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from ..analysis.conservation import totals
-from ..analysis.probes import line_probe
+from ..analysis.probes import line_probe, ring_probe
 from ..io import tables
 from ..io.atomic import atomic_copy
 from ..io.vtk import point_data, write_pvd, write_vtu
+from ..scenes.axisymmetric import view_fields
 from .progress import Progress
 
 
@@ -82,7 +83,14 @@ class VtuFrames(Output):
 
     def frame(self, run, index, t, fields):
         name = f"particles_{index:04d}.vtu"
-        write_vtu(run.dir / name, fields["x"], point_data(fields, run.sim.initial.extra))
+        data = point_data(fields, run.sim.initial.extra)
+        x, planes = fields["x"], run.cfg.get("domain", {}).get("symmetry", [])
+        extra = None
+        if planes and not run.cfg["output"]["mirror"]:  # the kept part only: the first of the images
+            k = x.shape[0] >> len(planes)
+            x, data = x[:k], {key: v[:k] for key, v in data.items()}
+            extra = {"MirrorPlanes": np.array(["xyz".index(a) for a in planes], dtype=np.int32)}
+        write_vtu(run.dir / name, x, data, field_data=extra)
         self.entries.append((t, name))
         write_pvd(run.dir / "particles.pvd", self.entries)
 
@@ -134,10 +142,13 @@ class Probe(Output):
         if spec is None or self.done or t < spec.time * (1 - 1e-9):
             return
         self.done = True
-        vals = line_probe(spec.points, fields["x"], fields["volume"], fields["h"],
-                          {"density": fields["density"], "pressure": fields["pressure"],
-                           "speed": np.linalg.norm(fields["velocity"], axis=1)},
-                          kernel=run.cfg["scheme"]["kernel"])
+        values = {"density": fields["density"], "pressure": fields["pressure"],
+                  "speed": np.linalg.norm(fields["velocity"], axis=1)}
+        kernel = run.cfg["scheme"]["kernel"]
+        if "area" in fields:  # rings: interpolated in the meridional plane
+            vals = ring_probe(spec.points, fields["x"], fields["area"], fields["h"], values, kernel=kernel)
+        else:
+            vals = line_probe(spec.points, fields["x"], fields["volume"], fields["h"], values, kernel=kernel)
         s = spec.points[:, spec.axis]
         axis = "xyz"[spec.axis]
         rows = [{axis: a, "density": r, "pressure": p, "speed": v}
@@ -147,7 +158,9 @@ class Probe(Output):
         if self.render:
             from ..viz.probe import probe_plot
 
-            probe_plot(run.dir / "probe_line.png", s, vals, t, spec.title, f"{axis} [um]")
+            p_cut = run.cfg["eos"]["p_cut"]
+            probe_plot(run.dir / "probe_line.png", s, vals, t, spec.title, f"{axis} [µm]",
+                       p_cut=p_cut if p_cut > -run.sim.scene.eos.B else None)
 
     def state(self):
         return {"done": self.done}
@@ -196,9 +209,10 @@ class Images(Output):
 
     def frame(self, run, index, t, fields):
         t0 = time.perf_counter()
+        rings = "area" in fields  # axisymmetric: each view sees the meridional plane or the revolved body
         for name, r in self.renderers.items():
             path = run.dir / f"{name}_{index:04d}.png"
-            r.render_fields(path, fields, t)
+            r.render_fields(path, view_fields(name, fields, run.sim.initial.spacing) if rings else fields, t)
             self.images[name].append(str(path))
             self.latest = path
         self.wall += time.perf_counter() - t0

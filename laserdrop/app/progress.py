@@ -23,7 +23,7 @@ class Progress:
         self.t_start, self.steps_start = 0.0, 0
 
     def resume(self, t: float, steps: int) -> None:
-        """Continue from a checkpoint: rate and ETA count only what this session computes."""
+        """Continue from a checkpoint: rate and ETA count only what is computed after the resume."""
         self.t0 = time.perf_counter()
         self.t_start, self.steps_start = t, steps
 

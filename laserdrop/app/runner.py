@@ -203,7 +203,9 @@ class Run:
                   f"threads {b.threads if b.threads else 'all cores'}")
         log.write(f"machine: {platform.node()}, {platform.platform()}, "
                   f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-        log.write(f"scene: {cfg['scene']} {cfg.get('title', '')!r}, {self.sim.n} particles, "
+        sym = cfg.get("domain", {}).get("symmetry", [])
+        kept = (f" (simulated: {self.sim.n}, mirror planes {', '.join(f'{a} = 0' for a in sym)})" if sym else "")
+        log.write(f"scene: {cfg['scene']} {cfg.get('title', '')!r}, {self.sim.n_body} particles{kept}, "
                   f"end {cfg['time']['end']:g} s")
         for note in self.sim.scene.notes:
             log.warning(f"scene note: {note}")
@@ -280,7 +282,9 @@ class Run:
             "command": self.command, "arch": b.arch, "taichi_arch": b.taichi_arch, "precision": b.precision,
             "threads": b.threads, "machine": platform.node(),
             "processor": platform.processor() or platform.machine(), "python": sys.version.split()[0],
-            "particles": sim.n, "steps": sim.steps, "sim_time": sim.t, "frames": len(self.times) + 1,
+            "particles": sim.n_body, "particles_simulated": sim.n,
+            "symmetry": self.cfg.get("domain", {}).get("symmetry", []), "steps": sim.steps, "sim_time": sim.t,
+            "frames": len(self.times) + 1, "host_reads_per_step": sim.host_reads_per_step,
             "wall_time": self.elapsed(), "setup_time": self.setup_wall, "step_time": sim.step_wall,
             "output_time": self.frame_wall, "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
             "particle_steps_per_second": sim.n * sim.steps / max(sim.step_wall, 1e-12),

@@ -1,20 +1,20 @@
 """The report of a sweep: tables (Markdown and CSV) and figures in the sweep folder, from the runs on disk.
 
-Every sweep gets ``variants.csv`` (values, status, particles, steps, wall time, error) and
-``report.md``; ``[report] kind`` adds:
+Every sweep gets ``variants.csv`` (values, status, particles, steps, wall time, the summary.json
+entries named by ``[report] columns``, error) and ``report.md``; ``[report] kind`` adds:
 
 * ``resolution`` (particle independence, paper Fig 1): ``probe_lines.png``, the line probes
   (density, pressure, velocity magnitude) of every variant overlaid; ``timelines.png``, p_max,
   the centre pressure and the cavity volume against time; ``resolution.csv``, the relative L1
   difference of each probe profile against the variant with most particles, and the observed
-  order in the resolution n = particles^(1/3) (:func:`~laserdrop.analysis.errors.observed_order`);
+  order in the resolution n = particles^(1/3) (:func:`~laserdrop.analysis.norms.observed_order`);
 * ``cutoff`` (cavitation cut-off): ``cutoff.csv``, cavity onset time and cavity count / volume at
   ``[report] times``; ``cavities.png``, cavity volume and count against time; ``slices_<t>ns.png``,
   a grid of the runs' ``<view>_NNNN.png`` whose frame time is t (a run's frame index is its row in
   ``timeline.csv``).
 
 Figures use :mod:`laserdrop.viz.style` (figure, PNG writer, field labels and units) like the run's
-own images.  Units: tables SI except where the header says (ns, GPa, um^3).
+own images.  Units: tables SI except where the header says (ns, GPa, µm³).
 """
 
 from __future__ import annotations
@@ -27,16 +27,16 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.errors import observed_order, relative_l1
+from ..analysis.norms import observed_order
 from ..io.atomic import atomic_write_text
 from ..io.tables import markdown, read_csv, write_csv
-from ..viz.charts import image_grid, overlay_plot
+from ..viz.charts import image_grid, overlay_plot, slice_grid
 from ..viz.style import field_style, time_label
+from .convergence_report import PROBE_FIELDS, convergence_report, probe_l1
 from .sweep_file import STATE, Sweep, Variant
 
 Say = Callable[[str], None]
-PROBE_FIELDS = ("density", "pressure", "speed")
-UM3 = 1e18  # m^3 -> um^3
+UM3 = 1e18  # m^3 -> µm^3
 
 
 @dataclass
@@ -111,20 +111,6 @@ def _series(r: RunData, col: str, scale: float) -> tuple[np.ndarray, np.ndarray]
 
 
 # ---- resolution ----------------------------------------------------------------------------------
-def probe_l1(run: RunData, ref: RunData) -> dict[str, float]:
-    """Relative L1 difference of each probe profile against ``ref`` (on ref's points; finite samples)."""
-    axis = next(k for k in ref.probe[0] if k not in PROBE_FIELDS)
-    s_ref = np.array([p[axis] for p in ref.probe], dtype=float)
-    s = np.array([p[axis] for p in run.probe], dtype=float)
-    out = {}
-    for f in PROBE_FIELDS:
-        e = np.array([p[f] for p in ref.probe], dtype=float)
-        v = np.interp(s_ref, s, np.array([p[f] for p in run.probe], dtype=float))
-        ok = np.isfinite(e) & np.isfinite(v)
-        out[f] = relative_l1(v[ok], e[ok]) if ok.any() else float("nan")
-    return out
-
-
 def resolution_report(sweep: Sweep, runs: list[RunData], out: Path, say: Say) -> tuple[list[str], list[Path]]:
     """Particle independence: probe overlay, timelines, L1 differences against the finest, observed order."""
     done = sorted((r for r in runs if r.status == "done" and r.probe), key=lambda r: r.particles)
@@ -183,12 +169,17 @@ def _resolution_figures(done: list[RunData], out: Path) -> list[Path]:
         panels.append((_ylabel(f, what), [(f"{label(r.variant)} ({r.particles:,} particles)",
                                            [p[axis] * 1e6 for p in r.probe], [p[f] * scale for p in r.probe])
                                           for r in done]))
-    probe = overlay_plot(out / "probe_lines.png", panels, f"{axis} [um]", f"line probes, {_probe_time(done[-1])}")
+    p_cut = done[-1].variant.cfg.get("eos", {}).get("p_cut")
+    k = PROBE_FIELDS.index("pressure")
+    marks = {k: [(p_cut * 1e-9, f"p_cut = {p_cut * 1e-9:g} GPa")]} if p_cut is not None else {}
+    probe = overlay_plot(out / "probe_lines.png", panels, f"{axis} [µm]", f"line probes, {_probe_time(done[-1])}",
+                         hlines=marks, include={k: [0.0] + ([p_cut * 1e-9] if p_cut is not None else [])})
     tl = [(_ylabel("pressure", "p_max"), "p_max", 1e-9), (_ylabel("pressure", "p at the centre"), "p_center", 1e-9),
-          ("bulk cavitation [um$^3$]", "bulk_cavitation_volume", UM3), ("hollow [um$^3$]", "hollow_volume", UM3)]
+          ("bulk cavitation [µm$^3$]", "bulk_cavitation_volume", UM3), ("hollow [µm$^3$]", "hollow_volume", UM3)]
     panels = [(yl, [(f"{label(r.variant)} ({r.particles:,} particles)", *_series(r, col, sc)) for r in done])
               for yl, col, sc in tl]
-    return [probe, overlay_plot(out / "timelines.png", panels, "t [ns]", "timelines of the variants", log=(0,))]
+    return [probe, overlay_plot(out / "timelines.png", panels, "t [ns]", "timelines of the variants", log=(0,),
+                                sampled=True)]
 
 
 # ---- cut-off -------------------------------------------------------------------------------------
@@ -218,18 +209,19 @@ def cutoff_report(sweep: Sweep, runs: list[RunData], out: Path, say: Say) -> tup
         say(f"cutoff report: no frame at {', '.join(missing)} in any run (the runs end at "
             f"{max(r.summary['sim_time'] for r in done) * 1e9:g} ns)")
     files = [write_csv(out / "cutoff.csv", rows, comments=[
-        "onsets [ns] of bulk cavitation and of the hollow; hollow count and volume, bulk cavitation volume [um^3] at "
+        "onsets [ns] of bulk cavitation and of the hollow; hollow count and volume, bulk cavitation volume [µm³] at "
         "the report times (empty: no frame at that time)"])]
-    panels = [("hollow [um$^3$]", [(label(r.variant), *_series(r, "hollow_volume", UM3)) for r in done]),
-              ("bulk cavitation [um$^3$]", [(label(r.variant), *_series(r, "bulk_cavitation_volume", UM3))
+    panels = [("hollow [µm$^3$]", [(label(r.variant), *_series(r, "hollow_volume", UM3)) for r in done]),
+              ("bulk cavitation [µm$^3$]", [(label(r.variant), *_series(r, "bulk_cavitation_volume", UM3))
                                              for r in done]),
               ("hollows", [(label(r.variant), *_series(r, "hollow_count", 1.0)) for r in done])]
-    files.append(overlay_plot(out / "cavities.png", panels, "t [ns]", "cavitation against time", (800, 700)))
+    files.append(overlay_plot(out / "cavities.png", panels, "t [ns]", "cavitation against time", (800, 700),
+                              sampled=True))
     cols = {"label": "variant", "onset_ns": "bulk cavitation onset [ns]", "hollow_onset_ns": "hollow onset [ns]"}
     for t in times:
         cols.update({f"count_{t * 1e9:g}ns": f"hollows {t * 1e9:g} ns",
-                     f"volume_{t * 1e9:g}ns": f"hollow {t * 1e9:g} ns [um^3]",
-                     f"bulk_{t * 1e9:g}ns": f"bulk cavitation {t * 1e9:g} ns [um^3]"})
+                     f"volume_{t * 1e9:g}ns": f"hollow {t * 1e9:g} ns [µm³]",
+                     f"bulk_{t * 1e9:g}ns": f"bulk cavitation {t * 1e9:g} ns [µm³]"})
     md = ["## Cavitation cut-off", "", markdown(rows, cols, {"onset_ns": ".3g", "hollow_onset_ns": ".3g"}),
           "![cavities](cavities.png)", ""]
     for t in times:
@@ -252,18 +244,47 @@ def _slice_grid(sweep: Sweep, done: list[RunData], t: float, out: Path, say: Say
         why = "the runs were made with output.render = false" if no_render else f"no {view}_NNNN.png at that time"
         say(f"cutoff report: no {view} grid at {t * 1e9:g} ns: {why}")
         return None
-    return image_grid(out / f"{view}s_{t * 1e9:g}ns.png", panels, f"{sweep.title or 'cut-off study'}, "
-                      f"{time_label(t)}")
+    title = f"{sweep.title or 'cut-off study'}, {time_label(t)}"
+    opts = _slice_options(done[0].variant) if view == "slice" else None
+    if opts is not None and all(_slice_options(r.variant) == opts for r in done):
+        return slice_grid(out / f"{view}s_{t * 1e9:g}ns.png", panels, title, opts)  # one pair of colour bars
+    return image_grid(out / f"{view}s_{t * 1e9:g}ns.png", panels, title)
+
+
+def _slice_options(v: Variant) -> dict[str, Any] | None:
+    """The slice view's options of a variant's scene when its extent and colour ranges are fixed (then
+    the runs' slice images share one colour scale), else None."""
+    from ..scenes import SCENES
+    from ..sph.eos import Tait
+
+    cls = SCENES.get(v.cfg.get("scene"))
+    if cls is None or "render" not in v.cfg:
+        return None
+    opts = dict(cls(v.cfg, Tait.from_config(v.cfg["eos"])).views(0.0).get("slice") or {})
+    if any(opts.get(k) is None for k in ("extent", "p_range", "v_range")):
+        return None
+    opts.pop("p_cut", None)  # marks the run's own cut-off: not part of the shared scale
+    return opts
 
 
 # ---- the report -----------------------------------------------------------------------------------
+def summary_entry(summary: dict[str, Any], name: str) -> Any:
+    """A dotted entry of a summary.json (``timeline.hollow_volume_70ns``), or None."""
+    v: Any = summary
+    for part in name.split("."):
+        v = v.get(part) if isinstance(v, dict) else None
+    return v
+
+
 def variant_rows(sweep: Sweep, runs: list[RunData]) -> list[dict[str, Any]]:
+    """One row per variant: its values, status, size, steps, times and the ``[report] columns``."""
     rows = []
     for r in runs:
         s = r.summary or {}
         rows.append({"variant": r.variant.name, **{k: r.variant.values[k] for k in sweep.keys}, "status": r.status,
                      "particles": s.get("particles"), "steps": s.get("steps"),
                      "sim_time_ns": s["sim_time"] * 1e9 if s else None, "wall_time_s": s.get("wall_time"),
+                     **{c: summary_entry(s, c) for c in sweep.report.get("columns", [])},
                      "error": " ".join(r.error.replace("|", "/").split())[:300]})
     return rows
 
@@ -275,15 +296,17 @@ def write_report(sweep: Sweep, out: Path, results: dict[str, dict[str, Any]] | N
     rows = variant_rows(sweep, runs)
     files = [write_csv(out / "variants.csv", rows)]
     cols = {"variant": "variant", "status": "status", "particles": "particles", "steps": "steps",
-            "sim_time_ns": "t end [ns]", "wall_time_s": "wall [s]", "error": "error"}
+            "sim_time_ns": "t end [ns]", "wall_time_s": "wall [s]",
+            **{c: c for c in sweep.report.get("columns", [])}, "error": "error"}
     md = [f"# {sweep.title or sweep.path.stem}", "",
           f"Sweep file `{sweep.path}`, base scene `{sweep.scene}`: {len(runs)} variants ({sweep.mode} of "
           f"{', '.join(sweep.keys)}); {sum(r.status == 'done' for r in runs)} finished. Overrides of every "
           f"variant: {', '.join(f'`{o}`' for o in sweep.common) or 'none'}.", "",
           markdown(rows, cols, {"sim_time_ns": ".4g", "wall_time_s": ".1f"})]
     kind = sweep.report["kind"]
-    if kind in ("resolution", "cutoff"):
-        part, more = (resolution_report if kind == "resolution" else cutoff_report)(sweep, runs, out, say)
+    if kind in ("resolution", "cutoff", "convergence"):
+        report = {"resolution": resolution_report, "cutoff": cutoff_report, "convergence": convergence_report}[kind]
+        part, more = report(sweep, runs, out, say)
         md += part
         files += more
     files.append(atomic_write_text(out / "report.md", "\n".join(md) + "\n"))

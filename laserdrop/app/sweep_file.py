@@ -12,6 +12,7 @@ The format (TOML), every key checked like a scene key (unknown keys are refused)
     [report]
     kind = "resolution"            # resolution | cutoff | table: which tables and figures
     times = [50e-9, 70e-9]         # cutoff: cavity count / volume and slice grids at these times [s]
+    columns = ["timeline.hollow_volume_70ns"]  # summary.json entries added to the variants table
 
 A variant's scene is: base file < ``sweep.set`` < command-line ``--set`` < the variant's values.
 :func:`load_sweep` resolves every variant, so a bad value in the last one is reported before the
@@ -29,18 +30,24 @@ from typing import Any
 
 import tomli_w
 
-from ..config.load import load_file, parse_override
+from ..config.load import STUDY_DIR, load_file, parse_override, scene_path
 from ..config.schema import F, Key, defaults, fmt, merge
 from ..errors import ConfigError
 
 MODES = ("product", "zip")
-REPORTS = ("table", "resolution", "cutoff")
+REPORTS = ("table", "resolution", "cutoff", "convergence")
 STATE = "sweep.json"  # the sweep folder's record: variants, their values and how each ended
 
 
 def _strings(v: list) -> str | None:
     if not all(isinstance(x, str) for x in v):
         return 'expected a list of key=value strings, e.g. ["output.render=false"]'
+    return None
+
+
+def _names(v: list) -> str | None:
+    if not all(isinstance(x, str) and x and all(x.split(".")) for x in v):
+        return 'expected a list of dotted names, e.g. ["timeline.hollow_volume_70ns"]'
     return None
 
 
@@ -60,10 +67,14 @@ SCHEMA: dict[str, Any] = {
     },
     "report": {
         "kind": Key("table", str, "resolution: line probes and timelines against the finest; cutoff: cavities "
-                    "and slice grids; table: the variants table only", choices=REPORTS),
+                    "and slice grids; convergence: the droplet's numbers against droplet.resolution per load, "
+                    "differences to the finest and observed orders; table: the variants table only",
+                    choices=REPORTS),
         "times": Key([], list, "cutoff: times [s] of the cavity table and the slice-image grids (a frame's time)",
                      item_type=F, extra=_increasing),
         "view": Key("slice", str, "the run images shown in the grids (<view>_NNNN.png)"),
+        "columns": Key([], list, "entries of each run's summary.json added to the variants table, dotted "
+                       "(e.g. timeline.hollow_volume_70ns, step_time)", extra=_names),
     },
 }
 
@@ -95,9 +106,10 @@ class Sweep:
 
 # ---- the sweep file ---------------------------------------------------------------------------
 def read_sweep(path: str | Path) -> dict[str, Any]:
-    """Parse and check a sweep file's keys; returns the table with defaults filled in."""
-    path = Path(path)
-    raw = load_file(path)
+    """Parse and check a sweep file's keys (a path, or the name of a bundled study such as ``cutoff``);
+    returns the table with defaults filled in."""
+    path = scene_path(path, STUDY_DIR)
+    raw = load_file(path, STUDY_DIR)
     out = defaults(SCHEMA)
     try:
         merge(SCHEMA, out, raw)
@@ -163,7 +175,7 @@ def load_sweep(path: str | Path, overrides: list[str] = ()) -> Sweep:
     """Read a sweep file and resolve every variant (``overrides``: the command line's ``--set``)."""
     from .. import scenes
 
-    path = Path(path)
+    path = scene_path(path, STUDY_DIR)
     table = read_sweep(path)
     sw = table["sweep"]
     scene = (path.parent / sw["scene"]) if not Path(sw["scene"]).is_absolute() else Path(sw["scene"])

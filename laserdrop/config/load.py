@@ -27,7 +27,29 @@ import tomli_w
 from ..errors import ConfigError
 from .schema import SCHEMA, Key, check_common, check_value, defaults, fmt, merge
 
-PRESET_DIR = Path(__file__).resolve().parents[2] / "scenes"  # the repository's preset scene files
+# The bundled scene files: ``scenes/`` of the repository, installed with the package as
+# ``laserdrop/presets`` (a link to ``../scenes`` in the source tree, package data in a wheel), so
+# ``laserdrop run droplet`` finds them from any folder.  Resolved: in a checkout the repository's path.
+PRESET_DIR = (Path(__file__).resolve().parents[1] / "presets").resolve()
+STUDY_DIR = PRESET_DIR / "studies"  # the bundled sweep files
+
+
+def bundled(folder: Path = PRESET_DIR) -> dict[str, Path]:
+    """The bundled files of ``folder`` by name (file stem), e.g. ``{"droplet": .../droplet.toml}``."""
+    return {f.stem: f for f in sorted(folder.glob("*.toml"))} if folder.is_dir() else {}
+
+
+def scene_path(text: str | Path, folder: Path = PRESET_DIR) -> Path:
+    """A scene (or sweep) file given as a path, or by the name of a bundled one (``droplet``).
+
+    A path that exists is taken as it is; a bare name (no folder, no ``.toml``) that is not a file
+    here is looked up in ``folder``; anything else is returned unchanged (:func:`load_file` then
+    reports it missing).
+    """
+    p = Path(text)
+    if p.exists() or p.suffix or len(p.parts) != 1:
+        return p
+    return bundled(folder).get(p.name, p)
 
 _AT_LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 
@@ -53,19 +75,21 @@ def parse_toml(text: str, source: str = "<scene>") -> dict[str, Any]:
         raise ConfigError(f"{source}: malformed TOML: arrays or tables nested too deeply") from None
 
 
-def load_file(path: str | Path) -> dict[str, Any]:
-    """Read a scene file (missing, unreadable or non-UTF-8 files raise ConfigError)."""
-    p = Path(path)
+def load_file(path: str | Path, folder: Path = PRESET_DIR) -> dict[str, Any]:
+    """Read a scene file, or the bundled file of ``folder`` named ``path`` (:func:`scene_path`);
+    missing, unreadable or non-UTF-8 files raise ConfigError."""
+    p = scene_path(path, folder)
     if p.is_dir():
         raise ConfigError(f"scene file {str(p)!r} is a directory; give a .toml file, e.g. scenes/shock_tube.toml")
     if not p.is_file():
-        hint = ""
-        presets = PRESET_DIR
-        if presets.is_dir():
-            stems = [f.stem for f in sorted(presets.glob("*.toml"))]
-            close = difflib.get_close_matches(p.stem, stems, n=1)
-            hint = f" (did you mean {str(presets / close[0]) + '.toml'!r}?)" if close else \
-                f" (preset scenes in {str(presets)!r}: {', '.join(s + '.toml' for s in stems)})" if stems else ""
+        stems = list(bundled(folder))
+        close = difflib.get_close_matches(p.stem, stems, n=1)
+        if not p.suffix and len(p.parts) == 1:  # a name: the bundled names
+            hint = f" (did you mean {close[0]!r}?)" if close else \
+                f" (the bundled ones: {', '.join(stems)})" if stems else ""
+            raise ConfigError(f"no scene file {str(p)!r} here and no bundled one of that name{hint}")
+        hint = f" (did you mean {str(folder / close[0]) + '.toml'!r}?)" if close else \
+            f" (bundled scenes in {str(folder)!r}: {', '.join(s + '.toml' for s in stems)})" if stems else ""
         raise ConfigError(f"scene file {str(p)!r} does not exist{hint}")
     try:
         data = p.read_bytes()
@@ -141,6 +165,9 @@ def resolve(raw: dict[str, Any], overrides: Iterable[str] = (), scenes: Mapping[
     merge(schema, resolved, merged, "", elsewhere)
     check_common(resolved)
     scene_cls.check(resolved)
+    check_domain = getattr(scene_cls, "check_domain", None)  # the scene's symmetry and geometry
+    if check_domain is not None:
+        check_domain(resolved)
     return resolved
 
 

@@ -71,6 +71,15 @@ def range_pair(v: list[float]) -> str | None:
 
 F = (int, float)
 
+
+def _axes(v: list[str]) -> str | None:
+    """Check of ``domain.symmetry``: distinct axis names."""
+    if any(a not in ("x", "y", "z") for a in v):
+        return "axes are 'x', 'y' or 'z'"
+    if len(set(v)) != len(v):
+        return "each axis at most once"
+    return None
+
 # Sections every scene has.  Scene-specific sections are declared by the scene classes.
 SCHEMA: dict[str, Any] = {
     "scene": Key("shock_tube", str, "scene class, see `laserdrop scenes` (choices: the scenes given to resolve)"),
@@ -112,6 +121,15 @@ SCHEMA: dict[str, Any] = {
         "max_neighbors": Key(0, int, "neighbour-list width per particle; 0: chosen from dim and h_factor",
                              ge=0, le=4096),
     },
+    "domain": {
+        "geometry": Key("cartesian", str, "cartesian: particles fill the body in dim dimensions; axisymmetric: a 3D "
+                        "body of revolution about z (dim = 3) modelled by rings in its (r, z) half-plane (the scene "
+                        "must be axisymmetric; the planes x = 0 and y = 0 are then symmetries by themselves, "
+                        "domain.symmetry may add z = 0)", choices=("cartesian", "axisymmetric")),
+        "symmetry": Key([], list, "mirror planes through the origin, named by their normal axes (e.g. [\"x\", "
+                        "\"y\"]: the quarter x > 0, y > 0 is simulated, the rest are mirror ghosts); only for set-ups "
+                        "that are mirror-symmetric about them", item_type=str, extra=_axes),
+    },
     "time": {
         "end": Key(50e-9, F, "end time [s]", gt=0),
         "cfl": Key(0.4, F, "CFL number: dt = cfl * min h / (c + |u - u0|); above 1 the scheme is unstable (allowed up "
@@ -126,6 +144,9 @@ SCHEMA: dict[str, Any] = {
                      extra=_sorted_times),
         "vtu": Key(True, bool, "write particles_NNNN.vtu per frame"),
         "render": Key(True, bool, "write images per frame (slice/profile/3D view)"),
+        "mirror": Key(True, bool, "with domain.symmetry: frames, measures and images of the whole body (the kept "
+                      "part mirrored); false: the VTU frames hold the kept part only (the planes in their field "
+                      "data); measures and images still see the whole body"),
         "background": Key(True, bool, "write the frames (VTU, measures, images) in a second process while the "
                           "stepping goes on (the same files; Taichi holds the GIL, so a thread could not); "
                           "false: in the run's own process"),
@@ -151,6 +172,38 @@ def check_common(cfg: dict[str, Any]) -> None:
     if v and len(v) != cfg["dim"]:
         raise ConfigError(f"perturb.velocity={fmt(v)} is not allowed; it needs {cfg['dim']} component(s) for this "
                           f"{cfg['dim']}D scene (or [] for none)")
+    sym = cfg["domain"]["symmetry"]
+    if cfg["domain"]["geometry"] == "axisymmetric":
+        _check_axisymmetric(cfg)
+    if not sym:
+        return
+    axes = "xyz"[: cfg["dim"]]
+    bad = [a for a in sym if a not in axes]
+    if bad:
+        raise ConfigError(f"domain.symmetry={fmt(sym)} is not allowed; a {cfg['dim']}D scene has the axes "
+                          f"{', '.join(repr(a) for a in axes)}")
+    if cfg["perturb"]["jitter"] > 0:
+        raise ConfigError(f"perturb.jitter={fmt(cfg['perturb']['jitter'])} is not allowed with domain.symmetry="
+                          f"{fmt(sym)}: a jittered set-up is not mirror-symmetric (use domain.symmetry = [])")
+    normal = [a for a in sym if v and v[axes.index(a)] != 0]
+    if normal:
+        raise ConfigError(f"perturb.velocity={fmt(v)} is not allowed with domain.symmetry={fmt(sym)}: its "
+                          f"{normal[0]} component crosses the mirror plane {normal[0]} = 0 (set it to 0, or drop "
+                          "the plane)")
+
+
+def _check_axisymmetric(cfg: dict[str, Any]) -> None:
+    """``domain.geometry = "axisymmetric"``: a 3D scene without anything that breaks the symmetry about z."""
+    if cfg["dim"] != 3:
+        raise ConfigError(f"domain.geometry='axisymmetric' is not allowed with dim={cfg['dim']}; it models a 3D body "
+                          "of revolution (dim = 3)")
+    if cfg["perturb"]["jitter"] > 0:
+        raise ConfigError(f"perturb.jitter={fmt(cfg['perturb']['jitter'])} is not allowed with domain.geometry="
+                          "'axisymmetric': a jittered set-up is not axisymmetric")
+    v = cfg["perturb"]["velocity"]
+    if v and (v[0] != 0 or v[1] != 0):
+        raise ConfigError(f"perturb.velocity={fmt(v)} is not allowed with domain.geometry='axisymmetric': only a "
+                          "velocity along z keeps the body axisymmetric (e.g. [0.0, 0.0, 500.0])")
 
 
 def defaults(schema: dict[str, Any]) -> dict[str, Any]:
@@ -220,7 +273,12 @@ def check_value(path: str, key: Key, v: Any) -> Any:
         v = float(v)
         if not math.isfinite(v):
             raise ConfigError(f"{path}={fmt(v)} is not allowed; expected a finite number")
-    if key.item_type is not None:
+    if key.item_type is str:
+        for i, item in enumerate(v):
+            if not isinstance(item, str):
+                raise ConfigError(f"{path}[{i}]={fmt(item)} is not allowed; expected a string "
+                                  "(a list of strings, e.g. [\"x\", \"y\"])")
+    elif key.item_type is not None:
         items = []
         for i, item in enumerate(v):
             if isinstance(item, bool) or not isinstance(item, key.item_type):

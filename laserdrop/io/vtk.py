@@ -109,13 +109,16 @@ def write_vtu(
     *,
     encoding: str = "raw",
     time: float | None = None,
+    field_data: Mapping[str, np.ndarray] | None = None,
 ) -> Path:
     """Write particles as a VTK XML UnstructuredGrid of vertex cells, atomically.
 
     ``positions`` (N, dim) [m], dim 1..3 (padded to 3 components with zeros); ``point_data`` name ->
     (N,) scalars or (N, k) vectors (k = 1 or 2 padded to 3), dtype kept (Float64, Float32, ints);
     ``encoding`` ``"raw"`` (binary appended block, default) or ``"base64"`` (inline base64);
-    ``time`` [s] optional, stored as field data ``TimeValue`` (ParaView shows it).
+    ``time`` [s] optional, stored as field data ``TimeValue`` (ParaView shows it); ``field_data`` more
+    field-data arrays, name -> 1D array (e.g. ``MirrorPlanes``: the normal axes of the mirror planes,
+    0 = x, of a file that holds only the kept part of a symmetric run).
     """
     if encoding not in ("raw", "base64"):
         raise ValueError(f"encoding must be 'raw' or 'base64', got {encoding!r}")
@@ -133,9 +136,11 @@ def write_vtu(
     parts = ['<?xml version="1.0"?>\n',
              '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">\n',
              "<UnstructuredGrid>\n"]
-    if time is not None:
-        parts.append("<FieldData>\n" + b.tag(np.array([float(time)], dtype="<f8"), "TimeValue", 1,
-                                             ' NumberOfTuples="1"') + "\n</FieldData>\n")
+    fd = {} if time is None else {"TimeValue": np.array([float(time)], dtype="<f8")}
+    fd.update({k: _as_vtk_array(np.atleast_1d(v)) for k, v in (field_data or {}).items()})
+    if fd:
+        parts.append("<FieldData>\n" + "".join(b.tag(a, name, 1, f' NumberOfTuples="{a.shape[0]}"') + "\n"
+                                                for name, a in fd.items()) + "</FieldData>\n")
     parts.append(f'<Piece NumberOfPoints="{n}" NumberOfCells="{n}">\n<PointData>\n')
     parts += [b.tag(a, name, ncomp) + "\n" for name, a, ncomp in arrays]
     parts.append("</PointData>\n<Points>\n" + b.tag(pos, "Points", 3) + "\n</Points>\n<Cells>\n")

@@ -19,10 +19,10 @@ Riemann solve per face, areas and the cell pressure of the source term at the ha
 
 Time step: dt = cfl min_i w_i / (c_i + max(-du_i, 0)) with du_i the velocity jump across cell i and
 w_i = dr_i, but w_0 = r_1 / 2 in the centre cell of a disc or ball: its mass per face area is only
-r_1 / d, and with w_0 = r_1 the focus of the spherical implosion blows up (measured at 500-2000 cells).
+r_1 / d, and with w_0 = r_1 the focus of the spherical implosion blows up.
 
-Riemann solver (radial_riemann.py, vectorised over faces), on the same model as laserdrop's exact
-solver: F(p) = f_L(p) + f_R(p) + u_R - u_L = 0 with the Tait wave functions (Toro ch. 4; Ivings,
+Riemann solver (:func:`laserdrop.reference.tait_riemann.riemann`, vectorised over faces), laserdrop's
+exact solver: F(p) = f_L(p) + f_R(p) + u_R - u_L = 0 with the Tait wave functions (Toro ch. 4; Ivings,
 Causon & Toro 1998, Int. J. Numer. Meth. Fluids 28, 395): shock f_K = sqrt((p - p_K)(1/rho_K -
 1/rho(p))), rarefaction f_K = 2 (c(p) - c_K) / (n - 1); p* = p_cut when F(p_cut) >= 0 (cavitation).
 The acoustic solution is kept where its a-priori residual bound is below the tolerance (smooth flow,
@@ -57,9 +57,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .radial_riemann import TaitLiquid, _eos_density, _eos_pressure, _eos_sound_speed, free_surface_velocity, riemann
+from .tait_riemann import TaitLiquid, _eos_density, _eos_pressure, _eos_sound_speed, free_surface_velocity, riemann
 
-__all__ = [  # TaitLiquid, riemann, free_surface_velocity and the _eos_* adapters live in radial_riemann
+__all__ = [  # TaitLiquid, riemann, free_surface_velocity and the _eos_* adapters live in tait_riemann
     "GEOMETRIES",
     "LIMITERS",
     "Frame",

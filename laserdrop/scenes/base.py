@@ -73,6 +73,35 @@ class Scene:
     def check(cls, cfg: dict[str, Any]) -> None:
         """Cross-key validation after the schema checks (raise ConfigError)."""
 
+    @classmethod
+    def mirror_axes(cls, cfg: dict[str, Any]) -> str:
+        """The axes whose planes through the origin the set-up of ``cfg`` is mirror-symmetric about
+        (``domain.symmetry`` may name only these); none by default."""
+        return ""
+
+    @classmethod
+    def mirror_note(cls, cfg: dict[str, Any]) -> str:
+        """What would make the set-up symmetric (appended to the refusal of a plane), e.g. "; use ..."."""
+        return ""
+
+    @classmethod
+    def not_axisymmetric(cls, cfg: dict[str, Any]) -> str:
+        """Why the set-up of ``cfg`` cannot run with ``domain.geometry = "axisymmetric"`` ("" if it can)."""
+        return "its set-up is not a body of revolution about z"
+
+    @classmethod
+    def check_domain(cls, cfg: dict[str, Any]) -> None:
+        """Refuse mirror planes the set-up is not symmetric about, and an axisymmetric geometry for a
+        set-up that is not axisymmetric (after :meth:`check`)."""
+        from ..errors import ConfigError
+        from .symmetry import check
+
+        if cfg.get("domain", {}).get("geometry") == "axisymmetric":
+            why = cls.not_axisymmetric(cfg)
+            if why:
+                raise ConfigError(f"domain.geometry='axisymmetric' is not allowed for scene {cfg['scene']!r}: {why}")
+        check(cfg, cls)
+
     def initial(self) -> Initial:
         raise NotImplementedError
 
@@ -95,7 +124,10 @@ class Scene:
                 w[order] = hi - lo
             init = replace(init, positions=x, volumes=w)
         if pert.get("velocity"):  # its length is checked with the scene (config.schema.check_common)
-            init = replace(init, velocity=init.velocity + np.asarray(pert["velocity"], dtype=np.float64))
+            v = np.asarray(pert["velocity"], dtype=np.float64)
+            if dim == 2 and len(v) == 3:  # axisymmetric (r, z): only u_z (checked with the scene)
+                v = np.array([v[0], v[2]])
+            init = replace(init, velocity=init.velocity + v)
         return init
 
     def measure(self, index: int, t: float, fields: Fields) -> dict[str, Any]:

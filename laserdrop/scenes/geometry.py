@@ -33,6 +33,8 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import Delaunay
 
+from .laser_load import ShellLoad, load_fraction, shell_volume  # the load of a fixed depth (numpy)
+
 __all__ = [
     "Particles",
     "line",
@@ -50,6 +52,9 @@ __all__ = [
     "preset_spacing",
     "preset_sphere",
     "laser_layer",
+    "load_fraction",
+    "shell_volume",
+    "ShellLoad",
 ]
 
 
@@ -328,7 +333,8 @@ def preset_sphere(radius: float, name: str, packing: str = "lattice",
 def laser_layer(p: Particles, layers: int = 1, z_min: float = 0.0) -> np.ndarray:
     """Mask of the particles with ``layer < layers`` and z > ``z_min`` [m] (y in 2D, x in 1D).
 
-    The paper applies p_init to the outer shell of the upper hemisphere (z > 0).
+    The paper applies p_init to the outer shell of the upper hemisphere (z > 0).  A load of a fixed
+    physical depth instead: :func:`load_fraction` (:mod:`laserdrop.scenes.laser_load`).
     """
     up = p.positions[:, p.positions.shape[1] - 1]
     return (p.layer < layers) & (up > z_min)

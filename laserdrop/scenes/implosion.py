@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.probes import line_probe
+from ..analysis.probes import line_probe, ring_probe
 from ..config.schema import F, Key
 from ..errors import ConfigError
-from . import geometry
+from . import axisymmetric, geometry
 from .base import Fields, Initial, Scene, output_times
 
 GEOMETRY = {2: "cylindrical", 3: "spherical"}
@@ -63,6 +63,15 @@ class Implosion(Scene):
             raise ConfigError(f"implosion.ring_inner={c['ring_inner']:g} is not allowed; it must be below "
                               f"implosion.ring_outer={c['ring_outer']:g}")
 
+    @classmethod
+    def mirror_axes(cls, cfg):
+        """The lattice disc / ball and its radial data are symmetric about every axis plane."""
+        return "xyz"[: cfg["dim"]]
+
+    @classmethod
+    def not_axisymmetric(cls, cfg):
+        return ""  # the ball and its radial data are (dim = 3 is checked with the geometry)
+
     @property
     def radius(self) -> float:
         return self.cfg["implosion"]["radius"]
@@ -77,6 +86,8 @@ class Implosion(Scene):
     def initial(self) -> Initial:
         c, dim = self.cfg["implosion"], self.cfg["dim"]
         make = geometry.lattice_disc if dim == 2 else geometry.lattice_sphere
+        if axisymmetric.is_axisymmetric(self.cfg):  # the ball's meridional half-disc, in rings
+            make = axisymmetric.half_disc
         g = make(self.radius, self.radius / c["resolution"])
         r = np.linalg.norm(g.positions, axis=1)
         rho, ur = self._rho_u(r)
@@ -148,9 +159,13 @@ class Implosion(Scene):
                 "isotropy": float(np.mean(spread) / p_scale) if spread else float("nan")}
 
     def centre_pressure(self, fields: Fields) -> float:
-        """The SPH interpolation of the pressure at the centre [Pa]."""
+        """The SPH interpolation of the pressure at the centre [Pa] (of the rings, axisymmetric)."""
+        kernel = self.cfg["scheme"]["kernel"]
+        if "area" in fields:
+            return float(ring_probe(np.zeros((1, 3)), fields["x"], fields["area"], fields["h"],
+                                    {"pressure": fields["pressure"]}, kernel=kernel)["pressure"][0])
         return float(line_probe(np.zeros((1, self.cfg["dim"])), fields["x"], fields["volume"], fields["h"],
-                                {"pressure": fields["pressure"]}, kernel=self.cfg["scheme"]["kernel"])["pressure"][0])
+                                {"pressure": fields["pressure"]}, kernel=kernel)["pressure"][0])
 
     def measure(self, index: int, t: float, fields: Fields) -> dict[str, Any]:
         p = fields["pressure"]

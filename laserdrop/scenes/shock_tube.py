@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis.errors import relative_l1
+from ..analysis.norms import relative_l1
 from ..config.schema import F, Key
 from ..errors import ConfigError
 from ..reference.tait_riemann import similarity_solution, states_from_pressure
@@ -49,6 +49,19 @@ class ShockTube(Scene):
             if p <= -eos.B:
                 raise ConfigError(f"tube.{side}.pressure={p:g} is not allowed; it must be > -B = {-eos.B:g} Pa "
                                   "(no liquid state at or below -B)")
+
+    @classmethod
+    def mirror_axes(cls, cfg):
+        """A tube with equal pressures and opposite velocities (two rarefactions or two shocks about
+        x = 0) is symmetric about x = 0: the half tube x > 0 with a mirror plane."""
+        t = cfg["tube"]
+        same = t["left"]["pressure"] == t["right"]["pressure"] and t["left"]["velocity"] == -t["right"]["velocity"]
+        return "x" if same else ""
+
+    @classmethod
+    def mirror_note(cls, cfg):
+        return (" (the half tube needs tube.left.pressure == tube.right.pressure and tube.left.velocity == "
+                "-tube.right.velocity)")
 
     def states(self) -> tuple[float, float, float, float]:
         """(rho_l, u_l, rho_r, u_r) of the two initial states [kg/m^3, m/s]."""

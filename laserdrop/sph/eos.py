@@ -3,7 +3,7 @@
     p_Tait(rho) = B ((rho / rho0)^n - 1),      c^2 = n (p_Tait + B) / rho,
     p(rho)      = max(p_Tait(rho), p_cut)     (the liquid carries no tension below p_cut).
 
-``B`` defaults to rho0 c0^2 / n (4.084 GPa for tin), not the paper's quoted 4.36 GPa; see README.
+``B`` defaults to rho0 c0^2 / n (4.084 GPa for tin), not the paper's quoted 4.36 GPa; see docs/method.md.
 This module is plain numpy (set-up, references, tests, analysis import it without Taichi); the same
 formulas as ``ti.func`` for the kernels are in :mod:`laserdrop.sph.eos_funcs`.
 """

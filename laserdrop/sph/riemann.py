@@ -14,12 +14,9 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
   +-2000 m/s (the 125 GPa | 0 Pa laser pair: p* 35.36 GPa, 1e-4; the worst of 2e5 random pairs 4.4e-3,
   with a 1 MPa floor, ``laserdrop validate --suite stability``; deep double rarefactions to near
   0 Pa need the p + B fit H of tait_fits).
-  Cost on the default droplet's flux pass at 20 ns, both solvers timed in one process on one state
-  (``python bench/flux_ab.py``):
-  1.30x acoustic with 2 threads, 1.32x with one (across processes this VM scatters by up to 1.5x;
-  1.39x at 20 ns and 1.45-1.49x at 2 ns on the AMD EPYC VM of stop 20, README Speed);
-  6.8% of its pair entries are strong at t = 0, 24% after 3 steps.  Two passes (every pair with the
-  acoustic solver, the strong ones again) measured 1.5x slower than one and were not kept.
+  Its cost against ``acoustic`` on the droplet's flux pass is in docs/performance.md: a few percent
+  of the pair entries are strong at t = 0, a quarter after a few steps, and a single pass with a
+  branch beats two passes (every pair acoustic, the strong ones again).
 - ``exact`` (:func:`newton`): Newton iterations on f_L(p) + f_R(p) + u_R - u_L = 0 with the Tait shock
   and rarefaction branches (Ivings, Causon & Toro 1998; the numpy reference is
   :mod:`laserdrop.reference.tait_riemann`).
@@ -137,7 +134,7 @@ def newton(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
 
 # ---- adaptive ----------------------------------------------------------------------------------
 # Jumps with eps = (|p_l - p_r| + Z |u_l - u_r|) / (n (min(p_l, p_r) + B)) below ADAPTIVE_EPS take the
-# acoustic star state: its error there is about eps / 2 of the jump (measured against exact.py),
+# acoustic star state: its error there is about eps / 2 of the jump (against the exact solver),
 # i.e. below 0.05%; above it the two-rarefaction solution and one Newton step.
 ADAPTIVE_EPS = 1e-3
 # A side whose sound speed is below CAVITATED_C c(p_floor) is cavitated liquid (density below
@@ -197,9 +194,7 @@ def adaptive(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
     dudt = u_l - u_r
     # weak jumps and cavitated sides: the acoustic star state.  The strong-jump solution below is
     # only evaluated where it is used (a branch, not a select: the pair loop runs as scalar code on
-    # cpu; together with the scheme's reconstruction order the flux pass of the 20 ns droplet went
-    # 63.9 -> 55.7 ms on one thread, ``python bench/flux_ab.py 7bdf892 - 1``).  Its code slows the weak
-    # pairs too: with every pair forced weak the pass takes 51 ms against 40 ms with ``acoustic``.
+    # cpu, and evaluating both and selecting costs every weak pair the strong one's work)
     eps = (ti.abs(p_l - p_r) + 0.5 * (rho_l * c_l + rho_r * c_r) * ti.abs(dudt)) * iq * ti.max(q_l, q_r)
     weak = eps < ti.static(ADAPTIVE_EPS)
     if ti.static(c_fl > 0.0):
@@ -281,24 +276,43 @@ def interface_state(star, s, rho_l, u_l, p_l, rho_r, u_r, p_r):
     return out
 
 
-def evaluate(name: str, eos, states):
-    """Star states of solver ``name`` for rows (rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r) (numpy (k, 8));
-    returns (k, 5): rho_s, u_s, p_s, s_l, s_r.  ``eos``: a :class:`~laserdrop.sph.eos_funcs.TaitFuncs`.
-    For tests and validation (one small kernel per call)."""
-    import numpy as np
+_EVALUATORS: dict = {}  # (solver, liquid) -> (Taichi runtime, kernel, eos): compiled once per backend start
 
-    states = np.asarray(states, dtype=np.float64)
-    n = states.shape[0]
-    inp = ti.Vector.field(8, float, n)
-    out = ti.Vector.field(5, float, n)
-    inp.from_numpy(states.astype(np.float32 if inp.dtype == ti.f32 else np.float64))
+
+def _evaluator(name: str, eos):
+    """The kernel of :func:`evaluate` for solver ``name`` and the liquid of ``eos`` (its parameters are
+    compile-time constants), compiled once per Taichi start; rows come in as ndarray arguments."""
+    from taichi.lang import impl
+
+    runtime = impl.get_runtime()
+    key = (name, float(eos.rho0), float(eos.n), float(eos.B), float(eos.p_floor))
+    hit = _EVALUATORS.get(key)
+    if hit is not None and hit[0] is runtime:
+        return hit[1]
     solver = RIEMANN[name]
 
     @ti.kernel
-    def run():
-        for i in range(n):
-            s = inp[i]
-            out[i] = solver(eos, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7])
+    def run(inp: ti.types.ndarray(ndim=2), out: ti.types.ndarray(ndim=2)):
+        for i in range(inp.shape[0]):
+            r = solver(eos, inp[i, 0], inp[i, 1], inp[i, 2], inp[i, 3], inp[i, 4], inp[i, 5], inp[i, 6], inp[i, 7])
+            for k in ti.static(range(5)):
+                out[i, k] = r[k]
 
-    run()
-    return out.to_numpy().astype(np.float64)
+    _EVALUATORS[key] = (runtime, run, eos)
+    return run
+
+
+def evaluate(name: str, eos, states):
+    """Star states of solver ``name`` for rows (rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r) (numpy (k, 8));
+    returns (k, 5): rho_s, u_s, p_s, s_l, s_r.  ``eos``: a :class:`~laserdrop.sph.eos_funcs.TaitFuncs`.
+    For tests and validation: one kernel per solver and liquid, compiled on the first call (the rows are
+    ndarray arguments, in the backend's float precision)."""
+    import numpy as np
+    from taichi.lang import impl
+
+    dtype = np.float32 if impl.get_runtime().default_fp == ti.f32 else np.float64
+    states = np.ascontiguousarray(np.asarray(states, dtype=np.float64).reshape(-1, 8), dtype=dtype)
+    out = np.zeros((states.shape[0], 5), dtype=dtype)
+    if states.shape[0]:
+        _evaluator(name, eos)(states, out)
+    return out.astype(np.float64)

@@ -23,16 +23,26 @@ to particles): kernel-gradient-corrected gradients of pressure and velocity, hal
 to the pair midpoint (the limiter compares the extrapolated increment with half the particle
 difference), density from the EoS linearised about the particle and kept between the two particles'
 densities, Riemann solve.  Reconstructing p
-rather than rho keeps pow() out of the pair loop (a libm call stops LLVM vectorising it: 514 -> 44 ms
-per flux pass on the 25k droplet).
+rather than rho keeps pow() out of the pair loop (a libm call there stops LLVM vectorising it, an
+order of magnitude on cpu).
 The transport velocity u0 is the half-step predicted velocity plus the shifting velocity of
 :mod:`laserdrop.sph.transport` (which also says why: without it liquid under tension tears).  The
 time update (positions, volumes, smoothing length, stable time step) is in
 :mod:`laserdrop.sph.integrator`.
+
+Axisymmetric (``ps.axisymmetric``, :mod:`laserdrop.sph.axisymmetric`): the kernel sums are weighted by
+the particles' meridional areas, the mass and momentum fluxes by the pairs' mid-radii (times 2 pi A_i),
+with the hoop source in the radial momentum and u_r / r in the volume rate and the predictor.
+
+Mirror planes (:mod:`laserdrop.sph.mirror`): the ghosts are chosen and filled before the neighbour
+list and refreshed after every pass whose results neighbours read (gradients, shifting velocity);
+pairs are then ordered by the mirror's key instead of the index, so that a pair through a plane is
+evaluated as the mirror image of its partner pair.
 """
 
 import taichi as ti
 
+from . import axisymmetric as rz
 from .limiters import LIMITERS
 from .riemann import RIEMANN, interface_state
 from .transport import Transport
@@ -49,7 +59,8 @@ class SPHALE:
     """The right-hand side: wires particles, EoS, kernel, Riemann solver, limiter and neighbour list."""
 
     def __init__(self, particles, eos, kernel, neighbors, riemann: str = "adaptive",
-                 limiter: str = "van_albada", order: str = "muscl", transport: Transport | None = None):
+                 limiter: str = "van_albada", order: str = "muscl", transport: Transport | None = None,
+                 mirror=None):
         if riemann not in RIEMANN:
             raise KeyError(f"unknown Riemann solver {riemann!r}; choose one of {', '.join(RIEMANN)}")
         if limiter not in LIMITERS:
@@ -64,6 +75,9 @@ class SPHALE:
         self.transport = transport if transport is not None else Transport(particles, eos, neighbors, 0.0, 0.0, "sph",
                                                                            False)
         self.shifting = self.transport.shifting
+        self.mirror = mirror  # a laserdrop.sph.mirror.Mirror, or None
+        self.mirrored = mirror is not None
+        self.axisym = particles.axisymmetric
 
     @ti.kernel
     def primitives(self):
@@ -89,7 +103,7 @@ class SPHALE:
                 d = ps.x[j] - xi
                 r = d.norm()
                 # grad_i W = gw * d; r > 0 in every real case, and a coincident pair (r = 0: dw = 0) gives 0
-                gw = -self.kernel.dw(r, 0.5 * (ps.h[i] + ps.h[j])) * ps.w[j] / ti.max(r, R_TINY)
+                gw = -self.kernel.dw(r, 0.5 * (ps.h[i] + ps.h[j])) * ps.area[j] / ti.max(r, R_TINY)
                 a += gw * d.outer_product(d)
                 if ti.static(self.muscl):
                     g_p += gw * (ps.p[j] - ps.p[i]) * d
@@ -109,7 +123,10 @@ class SPHALE:
                 ps.grad_p[i] = g_p
                 ps.grad_u[i] = g_u
                 rho = ps.rho[i]
-                rho_half = ti.max(rho - 0.5 * dt * rho * g_u.trace(), 0.5 * rho)
+                div = g_u.trace()
+                if ti.static(self.axisym):
+                    div += ps.u[i][0] / ti.max(xi[0], rz.R_AXIS)  # the 3D divergence of a ring
+                rho_half = ti.max(rho - 0.5 * dt * rho * div, 0.5 * rho)
                 ps.rho_half[i] = rho_half
                 ps.p_half[i] = self.eos.pressure(rho_half)
                 ps.u_half[i] = ps.u[i] - 0.5 * dt / rho * g_p
@@ -152,16 +169,17 @@ class SPHALE:
     def fluxes(self):
         """dw/dt, dm/dt, d(mom)/dt of every particle (gathered over its neighbour list).
 
-        Each pair is evaluated with the lower index as the left state (so F_ji = -F_ij bitwise,
-        tests/sph/test_scheme.py).  The values of i are loaded once per particle and those of j once per
-        pair; each side is reconstructed towards the other and only the two reconstructed states are
-        ordered (ordering the inputs first swapped every gradient: 9-10% slower, bench/flux_ab.py)."""
+        Each pair is evaluated with the lower index (with mirror planes: the lower mirror key) as the
+        left state, so F_ji = -F_ij bitwise (tests/sph/test_scheme.py).  The values of i are loaded once
+        per particle and those of j once per pair; each side is reconstructed towards the other and only
+        the two reconstructed states are ordered (ordering the inputs instead would swap every gradient)."""
         ps, nl, eos = self.ps, self.nl, self.eos
         for i in range(ps.n):
             acc_w = 0.0
             acc_s = 0.0
             acc_l = 0.0
             acc_m = 0.0
+            acc_rr = 0.0  # axisymmetric: sum_j A_j (x_j - x_i)_r (grad_i W_ij)_r, the hoop source's factor
             acc_mom = ti.Vector.zero(float, self.dim)
             x_i, h_i, p_i, pc_i = ps.x[i], ps.h[i], ps.p_half[i], ps.p[i]
             u_i, rho_i, c_i, u0_i = ps.u_half[i], ps.rho_half[i], ps.c[i], ps.u0[i]
@@ -172,12 +190,14 @@ class SPHALE:
                 u_j, rho_j, c_j, u0_j = ps.u_half[j], ps.rho_half[j], ps.c[j], ps.u0[j]
                 gp_j, gu_j = self._grads(j)
                 swap = j < i
+                if ti.static(self.mirrored):
+                    swap = self.mirror.key[j] < self.mirror.key[i]
                 sgn = -1.0 if swap else 1.0
                 d_ij = x_j - x_i  # with swap, d = x_i - x_j = -d_ij bitwise (so are r, e and the midpoint)
                 d = ti.select(swap, -d_ij, d_ij)
                 r = d.norm()
                 e = d / ti.max(r, R_TINY)  # a coincident pair: e = 0 and coef = 0, no flux
-                coef = -self.kernel.dw(r, 0.5 * (h_i + h_j)) * ps.w[j]  # w_j |grad W| (sums commute bitwise)
+                coef = -self.kernel.dw(r, 0.5 * (h_i + h_j)) * ps.area[j]  # w_j |grad W| (sums commute bitwise)
                 # each side extrapolated towards the other, then ordered: a (left) is the lower index
                 s_i, v_i = self._reconstruct(0.5 * d_ij, p_i, u_i, rho_i, c_i, gp_i, gu_i, p_j, u_j, rho_j)
                 s_j, v_j = self._reconstruct(-0.5 * d_ij, p_j, u_j, rho_j, c_j, gp_j, gu_j, p_i, u_i, rho_i)
@@ -204,24 +224,59 @@ class SPHALE:
                 if mf >= 0.0:
                     ut = u_l - un_l * e
                 flux_mom = mf * (st[1] * e + ut) + st[2] * e
-                acc_m += -2.0 * coef * sgn * mf
-                acc_mom += -2.0 * coef * sgn * flux_mom
+                if ti.static(self.axisym):  # ring faces: the symmetric and the signed mid-radius
+                    r_sym, r_sgn = rz.ring_weights(x_i, x_j)
+                    acc_m += -2.0 * coef * sgn * mf * r_sym
+                    fm = -2.0 * coef * sgn * flux_mom
+                    fm[0] *= r_sgn
+                    fm[1] *= r_sym
+                    acc_mom += fm
+                    if ti.static(self.shifting):
+                        acc_s += coef * sgn * (ps.du[j] + ps.du[i]).dot(e) * r_sym
+                    acc_rr += coef * r * e[0] * e[0]
+                else:
+                    acc_m += -2.0 * coef * sgn * mf
+                    acc_mom += -2.0 * coef * sgn * flux_mom
+                    if ti.static(self.shifting):
+                        acc_s += coef * sgn * (ps.du[j] + ps.du[i]).dot(e)
                 acc_w += coef * sgn * (u_j - u_i).dot(e)
-                if ti.static(self.shifting):
-                    acc_s += coef * sgn * (ps.du[j] + ps.du[i]).dot(e)
                 acc_l += coef * r
             lam = acc_l / self.dim
             ps.lam[i] = lam
-            ps.dw[i] = ps.w[i] * self.transport.volume_rate(acc_w, acc_s, lam)
-            ps.dm[i] = ps.w[i] * acc_m
-            ps.dmom[i] = ps.w[i] * acc_mom
+            if ti.static(self.axisym):
+                r_i = ti.max(x_i[0], rz.R_AXIS)
+                g = ps.w[i] / r_i  # 2 pi A_i
+                # the hoop source 2 pi A_i p_i: with the kernel's own moment inside the liquid (where the
+                # pressure flux carries it), exact at a free surface or a fragment (where the ring's exact
+                # hoop stretch u_r / r would otherwise change its energy with no work done)
+                f = self.transport.inside(lam)
+                acc_mom[0] += p_i * ((1.0 - f) + f * acc_rr)
+                ps.dw[i] = ps.w[i] * (self.transport.volume_rate(acc_w, acc_s / r_i, lam) + u_i[0] / r_i)
+                ps.dm[i] = g * acc_m
+                ps.dmom[i] = g * acc_mom
+            else:
+                ps.dw[i] = ps.w[i] * self.transport.volume_rate(acc_w, acc_s, lam)
+                ps.dm[i] = ps.w[i] * acc_m
+                ps.dmom[i] = ps.w[i] * acc_mom
 
     def rhs(self, dt: float) -> None:
-        """All passes of one step before the update: neighbours, gradients (and the shifting sums), the
-        transport velocity, fluxes."""
-        self.nl.build(self.ps.x, self.ps.support, self.ps.n)
+        """All passes of one step before the update: (mirror ghosts,) neighbours, gradients (and the
+        shifting sums), the transport velocity, fluxes."""
+        mirror = self.mirror
+        n_all = self.ps.n if mirror is None else mirror.select()
+        self.nl.build(self.ps.x, self.ps.support, n_all, self.ps.n)
+        self.passes(dt)
+
+    def passes(self, dt: float) -> None:
+        """The passes of :meth:`rhs` after the ghosts and the neighbour list (already built: the time
+        loop builds them on the device before the step's one host read, app/simulation.py)."""
+        mirror = self.mirror
         if self.muscl or self.shifting:
             self.gradients(dt)
+            if mirror is not None:
+                mirror.refresh()
         if self.shifting:
             self.transport.complete()
+            if mirror is not None:
+                mirror.refresh()
         self.fluxes()

@@ -13,7 +13,7 @@ Ivings, Causon & Toro 1998):
 
 f_K is the velocity jump across the wave of side K.  R, T, W -> a and Phi -> 1 as y -> 0 (the
 acoustic limit).  The solver needs them at every particle pair, where pow/log/exp would stop LLVM
-from vectorising the loop (514 -> 44 ms per flux pass on the droplet), so each is replaced by a fit
+from vectorising the loop (an order of magnitude per flux pass on cpu), so each is replaced by a fit
 made here once per exponent n:
 
     R = a + y^2 / Q(y),  T = a + y^2 (3 Q - y Q') / Q^2,  Q cubic     (shock_fit; rational: the
@@ -32,8 +32,8 @@ Why H: W carries the relative error of p - p_K, so where p + B is a small part o
 rarefaction, as from the 125 GPa laser layer to near 0 Pa) it becomes ~1e-5 / xi^(2 + a) of p + B,
 1-2 MPa from 100 GPa, while p* is of the tens of MPa there: random pairs found p* 20% off.  H is
 fitted for the relative error of p + B itself on xi in [XI_MIN, XI_DEEP] (s^(2 a) is smooth and
-away from its branch point at 0 there); an exact pow in the pair loop instead measured 1.3-1.6x
-slower flux passes on cpu (LLVM does not vectorise a loop that calls libm).
+away from its branch point at 0 there); an exact pow in the pair loop instead makes the flux pass
+slower on cpu (LLVM does not vectorise a loop that calls libm).
 """
 
 from __future__ import annotations

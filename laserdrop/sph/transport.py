@@ -24,7 +24,7 @@ spacings at 50, 100, 150, 200 ns).  Three remedies, each switched by a scheme ke
   surface), so volumes that exceed what the spacing implies no longer feed their own growth.
 * ``void_wall_clip``: a free-surface particle (a void wall) keeps at most the volume m / rho(p_cut):
   torn liquid holds its void between particles, not inside them.
-Every gate and threshold below was measured (README, "Held tension").
+Every gate and threshold below was measured (docs/method.md, "Held tension").
 """
 
 import taichi as ti
@@ -125,9 +125,14 @@ class Transport:
         the pseudo-grid, went to the cut-off pressure in 40 steps)."""
         out = acc_w
         if ti.static(self.normalise_dw):
-            f = ti.min(ti.max((lam - SHIFT_SURFACE[0]) / (SHIFT_SURFACE[1] - SHIFT_SURFACE[0]), 0.0), 1.0)
+            f = self.inside(lam)
             out = acc_w / ((1.0 - f) + f * lam)
         return out + acc_s
+
+    @ti.func
+    def inside(self, lam):
+        """1 inside the liquid (lam above SHIFT_SURFACE[1]), 0 at a free surface (below [0]), linear between."""
+        return ti.min(ti.max((lam - SHIFT_SURFACE[0]) / (SHIFT_SURFACE[1] - SHIFT_SURFACE[0]), 0.0), 1.0)
 
     @ti.func
     def clip_void_wall(self, i):

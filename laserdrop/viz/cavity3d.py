@@ -1,5 +1,5 @@
-"""The cavity view: the iso-surface of the liquid at the cut-off density rho(p_cut), with the quarter
-x > 0, y < 0 cut away (the cut faces capped), so that the hollow inside the droplet shows.
+"""The cavity view: the iso-surface of the liquid that is not cavitated, with the quarter x > 0,
+y < 0 cut away (the cut faces capped), so that the cavities and the hollow inside the droplet show.
 
 Density field (on a grid, :mod:`.fields`): the Shepard-normalised SPH density
 rho_S = sum_j m_j W / sum_j V_j W, tapered to 0 where the kernel sum S = sum_j V_j W falls below
@@ -8,11 +8,14 @@ so that the free surface sits at the particles' edge and not 2h outside them::
 
     F = rho_S * clip((S - 0.1) / 0.3, 0, 1)
 
-Intact liquid has F >= rho(p_cut); liquid torn below the cut-off (its density falls freely, its
-particles move apart) and empty space have F < rho(p_cut).  The contour F = rho(p_cut) is the
-boundary of the intact liquid: the outer free surface and the walls of the cavities.  It is
-coloured by the distance from the centre [um] (the cavity walls are the near ones) or by a
-particle field interpolated onto it.
+Liquid torn below the cut-off has a density below rho_c = rho(p_cut) (its particles move apart);
+its void fraction is 1 - rho / rho_c.  The droplet's contour level is rho_c (1 - f) with f the void
+fraction above which :func:`laserdrop.analysis.cavitation.cavitation` counts a particle as
+cavitated (1%): the surface is the boundary of the liquid the cavity measures call intact, its holes
+the cavitated regions and the hollow.  (The level rho_c itself, 0.17% below rho0 for -50 MPa, is
+within a few MPa of the acoustic noise of the late frames, and its surface is ragged there.)  The
+surface is coloured by the distance from the centre [µm] (the cavity walls are the near ones) or by
+a particle field interpolated onto it.
 """
 
 from __future__ import annotations
@@ -85,7 +88,9 @@ def grid_points(grid: Grid) -> np.ndarray:
 class Cavity3DRenderer(PyVistaView):
     """Iso-surface rho = ``level`` of the liquid with a region cut away, from a fixed camera.
 
-    Parameters: ``level`` the contour density [kg/m^3] (the droplet: rho(p_cut)); ``field``
+    Parameters: ``level`` the contour density [kg/m^3] (the droplet: rho(p_cut) (1 - the cavitation
+    measure's void fraction), so that the holes in the surface are the cavitated liquid the timeline
+    counts); ``void_fraction`` that fraction, for the title (0: the level is named as it is); ``field``
     'distance' (from ``center``, default) or a particle scalar interpolated onto the surface;
     ``value_range`` its colour range [SI]; ``kernel`` 'wendland_c2' | 'cubic_spline' (the run's);
     ``resolution`` grid spacing / median smoothing length; ``max_nodes`` grid size cap; the
@@ -112,9 +117,11 @@ class Cavity3DRenderer(PyVistaView):
         max_nodes: int = 1_500_000,
         cmap: str | None = None,
         margin: float = 0.06,
+        void_fraction: float = 0.0,
     ):
         super().__init__(field, value_range, cmap, elevation, azimuth, center, bounds, extent, dpi, size_px, margin)
         self.level = float(level)
+        self.void_fraction = float(void_fraction)
         self.blank = blank
         self.kernel = kernel
         self.resolution = float(resolution)
@@ -123,7 +130,10 @@ class Cavity3DRenderer(PyVistaView):
 
     def _title(self) -> str:
         cut = f", {self.blank} cut away" if isinstance(self.blank, str) and self.blank != "none" else ""
-        return f"liquid at $\\rho \\geq$ {self.level:.0f} kg/m$^3$ (cut-off){cut}"
+        if self.void_fraction > 0.0:
+            return (f"liquid with < {100 * self.void_fraction:g}% void ($\\rho \\geq$ {self.level:.0f} kg/m$^3$)"
+                    f"{cut}")
+        return f"liquid at $\\rho \\geq$ {self.level:.0f} kg/m$^3${cut}"
 
     def _setup_actors(self, plotter) -> None:
         from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper

@@ -5,37 +5,26 @@ sums at many grid nodes.  Instead of a neighbour search per node, every particle
 weights onto the nodes inside its support (a fixed stencil of node offsets), and the sums are
 gathered with ``np.bincount``.
 
-Kernels: the 3D cubic spline (Monaghan & Lattanzio 1985) and Wendland C2 (Wendland 1995), support
-2h, with the normalisations of :mod:`laserdrop.sph.kernels` (that module imports Taichi, so the
-formulas are repeated here; a test checks that both agree).
+The kernel is the run's (``cubic_spline`` or ``wendland_c2``, support 2h), from
+:mod:`laserdrop.analysis.kernels_np`, the numpy copy of the solver's kernels.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-SUPPORT = 2.0  # kernel support radius in units of h
-_SIGMA3 = {"cubic_spline": 1.0 / math.pi, "wendland_c2": 21.0 / (16.0 * math.pi)}
-KERNELS = tuple(_SIGMA3)
+from ..analysis import kernels_np
+from ..analysis.kernels_np import KERNELS, SUPPORT
+
+__all__ = ["KERNELS", "SUPPORT", "Grid", "kernel_sums", "kernel_w", "shepard"]
 
 
 def kernel_w(r: np.ndarray, h: np.ndarray | float, kernel: str = "wendland_c2") -> np.ndarray:
     """3D kernel W(r, h) [1/m^3] for distances ``r`` [m] and smoothing lengths ``h`` [m]; 0 for r >= 2h."""
-    if kernel not in _SIGMA3:
-        raise KeyError(f"unknown kernel {kernel!r}; choose one of {', '.join(KERNELS)}")
-    h = np.asarray(h, dtype=np.float64)
-    q = np.asarray(r, dtype=np.float64) / h
-    if kernel == "wendland_c2":
-        s = np.clip(1.0 - 0.5 * q, 0.0, None)
-        f = s * s * s * s * (2.0 * q + 1.0)
-    else:
-        t = np.clip(2.0 - q, 0.0, None)
-        f = np.where(q < 1.0, 1.0 - 1.5 * q * q + 0.75 * q * q * q, 0.25 * t * t * t)
-    return _SIGMA3[kernel] * f / (h * h * h)
+    return kernels_np.w(r, h, kernel, 3)
 
 
 @dataclass(frozen=True)

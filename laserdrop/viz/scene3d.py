@@ -16,6 +16,7 @@ is drawn once by matplotlib and only the time label is redrawn per frame (blitti
 from __future__ import annotations
 
 import functools
+import math
 import os
 from collections.abc import Callable, Sequence
 
@@ -127,7 +128,8 @@ class PyVistaView(Framed):
     camera axes); ``bounds`` (xmin, xmax, ymin, ymax, zmin, zmax) [m] the camera frames (None: the
     first frame's particles); ``extent`` (umin, umax, vmin, vmax) [m] screen extent relative to the
     centre (overrides ``bounds``); ``size_px``; ``dpi`` (font scale); ``margin`` around the framing.
-    Attribute ``fxaa`` (True): FXAA anti-aliasing (MSAA is off: it costs llvmpipe 4x the time).
+    Attribute ``fxaa`` (True): FXAA anti-aliasing (MSAA is off: it costs llvmpipe 4x the time);
+    ``scale_bar`` (True): a length scale beside the image.
     """
 
     needs_opengl = True  # a run leaves the view out, with a warning, where :func:`opengl_problem` says why
@@ -153,6 +155,7 @@ class PyVistaView(Framed):
         self._plotter = None
         self._clim: tuple[float, float] | None = None
         self.fxaa = True
+        self.scale_bar = True
 
     @property
     def extent(self) -> Extent | None:
@@ -274,6 +277,9 @@ class PyVistaView(Framed):
         self._plot_box = (x0, self._img_y0, x0 + self._img_w, self._img_y0 + self._img_h)
         self._mappable = ScalarMappable(norm=Normalize(0.0, 1.0), cmap=colormaps[self.cmap])
         bar_rect = [(x0 + self._img_w + 20 * s) / W, rect[1] + 0.1 * rect[3], 18 * s / W, 0.8 * rect[3]]
+        if self.scale_bar:  # the bar shorter, a length scale under it (parallel projection: one scale)
+            bar_rect = [bar_rect[0], rect[1] + 0.3 * rect[3], bar_rect[2], 0.6 * rect[3]]
+            self._length_scale(fig, x0 + self._img_w + 14 * s, (rect[1] + 0.2 * rect[3]) * H, 120 * s)
         colorbar(fig, bar_rect, self._mappable, self._label)
         self._time_text = fig.text(0.02, 1.0 - 16 * s / H, "", ha="left", va="top", fontsize=13)
         fig.text(0.98, 1.0 - 16 * s / H, self._title(), ha="right", va="top", color="0.4")
@@ -281,6 +287,20 @@ class PyVistaView(Framed):
         self._fig = fig
         self._blit = Blit(fig, self._canvas, [self._time_text])
         self._clim = None  # the new colour bar gets its range at the next frame
+
+    def _length_scale(self, fig, x_px: float, y_px: float, room_px: float) -> None:
+        """A scale bar of a round length (1, 2 or 5 x 10^k um) at most ``room_px`` long, from the
+        figure pixel (x_px, y_px), labelled in um."""
+        from matplotlib.lines import Line2D
+
+        W, H = self.size_px
+        most = room_px / self._px_per_m * UM  # the longest bar that fits [um]
+        k = math.floor(math.log10(most))
+        length = max(m * 10.0**k for m in (1, 2, 5) if m * 10.0**k <= most)
+        px = length / UM * self._px_per_m
+        fig.add_artist(Line2D([x_px / W, (x_px + px) / W], [y_px / H, y_px / H], color="black", lw=3,
+                              solid_capstyle="butt"))
+        fig.text((x_px + 0.5 * px) / W, (y_px - 6) / H, f"{length:g} \u00b5m", ha="center", va="top")
 
     def _triad(self, fig, rect: list[float]) -> None:
         """The x, y, z axes as the fixed camera sees them."""

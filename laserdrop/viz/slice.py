@@ -1,6 +1,12 @@
 """The slice image (paper Fig 2): pressure [GPa] on the y < 0 half and velocity magnitude [m/s] on
 the y > 0 half of the plane through the slab's middle, one colour bar each.
 
+The pressure's colour scale is symmetric-logarithmic (:func:`~laserdrop.viz.style.pressure_norm`):
+linear within a tenth of the range's deepest tension, logarithmic beyond, so that liquid held at
+the cut-off (-50 MPa: the cavitated lobes of the paper's 50-70 ns frames), liquid near 0 Pa and the
+GPa pulse each get their own colours; the cut-off pressure is marked on the colour bar.
+``p_scale = "linear"`` gives a plain linear scale.
+
 The fields are smooth: the Shepard-normalised SPH interpolation of the particles (the one of
 :func:`laserdrop.analysis.probes.line_probe`, here on a grid of nodes, :mod:`.fields`), drawn as
 images on the fixed extent.  A pixel is blank where the particles' kernel sum S = sum_j V_j W is
@@ -28,9 +34,13 @@ from .style import (
     Framed,
     LockedRange,
     Range,
+    box_px,
     colorbar,
     extent_with_margin,
+    fit_box,
     marker_area_pt2,
+    pressure_norm,
+    pressure_ticks,
     save_png,
     scalar,
     time_label,
@@ -72,8 +82,9 @@ class SliceRenderer(Framed):
     fields; ``marker_scale`` marker diameter / particle side; ``kernel`` 'wendland_c2' |
     'cubic_spline' (the run's); ``resolution`` grid nodes along the longer side of the extent;
     ``min_weight`` blank where the kernel sum S <= this (module docstring); ``h_factor`` h = h_factor V^(1/3) when no
-    smoothing lengths are given.  Unset ranges and extent are taken from the first frame (ranges:
-    the first non-trivial one).
+    smoothing lengths are given; ``p_cut`` the cavitation cut-off [Pa], marked on the pressure colour
+    bar (None: not marked); ``p_scale`` 'symlog' (default) or 'linear'.  Unset ranges and extent are
+    taken from the first frame (ranges: the first non-trivial one).
     """
 
     def __init__(
@@ -94,8 +105,14 @@ class SliceRenderer(Framed):
         resolution: int = 300,
         min_weight: float = 0.5,
         h_factor: float = 1.3,
+        p_cut: float | None = None,
+        p_scale: str = "symlog",
     ):
+        if p_scale not in ("symlog", "linear"):
+            raise ValueError(f"p_scale={p_scale!r} is not allowed; choose symlog or linear")
         self.slab = (float(slab[0]), float(slab[1]))
+        self.p_cut = None if p_cut is None else float(p_cut)
+        self.p_scale = p_scale
         self._p = LockedRange(p_range, atol=FIELD_STYLES["pressure"][4], placeholder_width=1e9)
         self._v = LockedRange(v_range, atol=FIELD_STYLES["speed"][4], placeholder_width=1.0)
         self._extent = None if extent is None else tuple(float(e) for e in extent)
@@ -145,10 +162,23 @@ class SliceRenderer(Framed):
         x0 = 0.5 * (self.slab[0] + self.slab[1])
         return Grid((x0, ymin + 0.5 * dy, zmin + 0.5 * dz), (1.0, dy, dz), (1, ny, nz))
 
+    MARGINS = (175, 115, 60, 55)  # left, right, bottom, top [px at 100 dpi] around the plot box
+
+    def layout(self) -> tuple[int, int, int, int]:
+        """Pixel box (left, top, right, bottom) of the plot area in the image, from the extent and the
+        image size alone (what :attr:`plot_box` is after the first frame), e.g. to crop saved images."""
+        if self._extent is None:
+            raise ValueError("layout() needs the extent (given, or set by a first frame)")
+        W, H = self.size_px
+        left, right, bottom, top = (m * self.dpi / 100.0 for m in self.MARGINS)
+        ymin, ymax, zmin, zmax = self._extent
+        rect, _ = fit_box((ymax - ymin, zmax - zmin), (left, bottom, W - left - right, H - bottom - top), (W, H))
+        return box_px(rect, self.size_px)
+
     def _build(self) -> None:
         W, H = self.size_px
         s = self.dpi / 100.0
-        fig, ax, rect = self._framed_axes((175, 115, 60, 55), r"y [$\mu$m]", r"z [$\mu$m]")
+        fig, ax, rect = self._framed_axes(self.MARGINS, r"y [$\mu$m]", r"z [$\mu$m]")
         ymin, ymax, zmin, zmax = self._extent
         ext_um = tuple(e * 1e6 for e in self._extent)
         self._sm_p = ScalarMappable(Normalize(0.0, 1.0), _cmap(self._cmaps[0]))
@@ -170,8 +200,10 @@ class SliceRenderer(Framed):
         ax.text(xl, 1.01, "pressure", transform=tr, ha="center", va="bottom")
         ax.text(xr, 1.01, "velocity magnitude", transform=tr, ha="center", va="bottom")
         cb_w, gap = 18 * s, 72 * s
-        colorbar(fig, [(rect[0] * W - gap - cb_w) / W, rect[1], cb_w / W, rect[3]], self._sm_p, "pressure [GPa]",
-                 left=True)
+        self._cb_p = colorbar(fig, [(rect[0] * W - gap - cb_w) / W, rect[1], cb_w / W, rect[3]], self._sm_p,
+                              "pressure [GPa]" + (", symmetric-log scale" if self.p_scale == "symlog" else ""),
+                              left=True)
+        self._cut_line = None
         colorbar(fig, [(rect[0] + rect[2]) + 14 * s / W, rect[1], cb_w / W, rect[3]], self._sm_v,
                  "velocity magnitude [m/s]")
         self._time_text = fig.text(0.02, 1.0 - 16 * s / H, "", ha="left", va="top", fontsize=13)
@@ -245,7 +277,23 @@ class SliceRenderer(Framed):
         """Colour ranges of the images [GPa], [m/s]; a change redraws the colour bars."""
         if self._clims != (p, v):
             self._clims = (p, v)
-            self._sm_p.set_clim(*p)
+            cut = None if self.p_cut is None else self.p_cut * 1e-9
+            if self.p_scale == "symlog":
+                self._sm_p.set_norm(pressure_norm(*p))
+                self._cb_p.update_normal(self._sm_p)
+                ticks, labels = pressure_ticks(*p)
+                self._cb_p.set_ticks(ticks, labels=labels)
+            else:
+                self._sm_p.set_clim(*p)
+            for a in self._cut_line or ():
+                a.remove()
+            self._cut_line = None
+            if cut is not None and p[0] <= cut <= p[1]:  # p_cut marked beside the bar (and across it inside)
+                ax = self._cb_p.ax
+                self._cut_line = [ax.annotate("p$_{cut}$", (1.0, cut), xycoords=("axes fraction", "data"),
+                                              xytext=(4, 0), textcoords="offset points", va="center", fontsize=9)]
+                if cut > p[0]:
+                    self._cut_line.append(ax.axhline(cut, color="white", lw=2.0))
             self._sm_v.set_clim(*v)
             self._blit.invalidate()
 
@@ -272,3 +320,4 @@ class SliceRenderer(Framed):
         lengths [m] (None: ``h_factor`` V^(1/3)).
         """
         return save_png(path, self.render_array(positions, pressure, speed, volume, time, h))
+

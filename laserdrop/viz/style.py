@@ -8,6 +8,7 @@ Units: inputs are SI; images show micrometres, GPa, m/s, kg/m^3 and ns.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -36,6 +37,58 @@ FIELD_STYLES: dict[str, tuple[str, str, float, str, float]] = {
 
 def field_style(field: str) -> tuple[str, str, float, str, float]:
     return FIELD_STYLES.get(field, (field, "", 1.0, "viridis", 0.0))
+
+
+def micro(text: str) -> str:
+    """A label with micrometres written as µm (``um``, ``um^3`` from the tables and the scenes' titles)."""
+    import re
+
+    return re.sub(r"(?<![A-Za-z])um(?![A-Za-z])", "\u00b5m", text)
+
+
+# --------------------------------------------------------------------------------------------------
+# the pressure scale: tension and the GPa pulse on one colour bar
+# --------------------------------------------------------------------------------------------------
+
+
+def pressure_linthresh(lo: float, hi: float) -> float:
+    """The linear half-width of the symmetric-log pressure scale [the unit of lo, hi]: a tenth of
+    the deepest tension of the range (so its lower end, 0 and the first positive decades each get
+    their own colours), else a thousandth of the range's top."""
+    return abs(lo) / 10.0 if lo < 0.0 else max(abs(hi), 1e-300) * 1e-3
+
+
+def pressure_norm(lo: float, hi: float):
+    """A symmetric-log colour norm for pressures from ``lo`` to ``hi`` (GPa): linear within
+    +-:func:`pressure_linthresh`, logarithmic beyond, so that -50 MPa of tension and a 20 GPa pulse
+    both show on one scale (on a linear 0-20 GPa scale -50 MPa would be 0.25% of it).  It depends on
+    the range only: images rendered with one range share one colour bar."""
+    from matplotlib.colors import SymLogNorm
+
+    return SymLogNorm(linthresh=pressure_linthresh(lo, hi), linscale=1.0, vmin=lo, vmax=hi, base=10)
+
+
+def pressure_ticks(lo: float, hi: float) -> tuple[list[float], list[str]]:
+    """Colour-bar ticks of :func:`pressure_norm` (0, the decades and the ends) and their labels."""
+    lin = pressure_linthresh(lo, hi)
+    ticks = {lo, hi} | ({0.0} if lo < 0.0 < hi else set())
+    for sign, end in ((1.0, hi), (-1.0, -lo)):
+        if end <= lin:
+            continue
+        k = math.ceil(math.log10(lin) - 1e-9)
+        while 10.0**k < end * (1.0 - 1e-6):
+            ticks.add(sign * 10.0**k)
+            k += 1
+    ticks = sorted(ticks)
+    keep = [ticks[0]]  # drop a decade crowding an end of the bar (less than a third of a decade apart)
+    for t in ticks[1:]:
+        close = t * keep[-1] > 0.0 and abs(math.log10(abs(t) / abs(keep[-1]))) < 0.35
+        if close and t != hi:
+            continue
+        if close and keep[-1] not in (lo, 0.0):
+            keep.pop()
+        keep.append(t)
+    return keep, [f"{t:g}" for t in keep]
 
 
 def time_label(time: float) -> str:

@@ -37,7 +37,9 @@ class View3DRenderer(PyVistaView):
     ``center`` [m] of the blanked region; ``bounds`` (xmin, xmax, ymin, ymax, zmin, zmax) [m] the
     camera frames for the whole run (None: the first frame's particles); ``extent`` (umin, umax,
     vmin, vmax) [m] screen extent (overrides ``bounds``); ``size_px``, ``dpi``; ``marker_scale``
-    sphere diameter / particle side (volume**(1/3)).
+    sphere diameter / particle side (volume**(1/3)); ``crop``: leave out the particles outside
+    ``bounds`` (the far spray of the droplet, which would hide the body); a length scale is drawn
+    beside the image.
     """
 
     def __init__(
@@ -56,10 +58,19 @@ class View3DRenderer(PyVistaView):
         cmap: str | None = None,
         margin: float = 0.06,
         marker_scale: float = 1.0,
+        crop: bool = False,
     ):
         super().__init__(field, value_range, cmap, elevation, azimuth, center, bounds, extent, dpi, size_px, margin)
         self.blank = blank
         self.marker_scale = float(marker_scale)
+        self.crop = bool(crop)
+
+    def _title(self) -> str:
+        if not (self.crop and self.bounds is not None):
+            return super()._title()
+        cut = f"{self.blank} cut away, " if isinstance(self.blank, str) and self.blank != "none" else ""
+        half = 0.5 * max(b - a for a, b in zip(self.bounds[::2], self.bounds[1::2])) * UM
+        return f"{cut}particles within {half:.3g} \u00b5m of the centre (the box framed)"
 
     def _setup_actors(self, plotter) -> None:
         from vtkmodules.vtkRenderingCore import vtkActor
@@ -93,6 +104,9 @@ class View3DRenderer(PyVistaView):
         lo, hi = self._range.update(values)
         self._set_clim(lo * self._factor, hi * self._factor)
         keep = ~blank_mask(self.blank, pos - self.center) & np.isfinite(pos).all(axis=1)
+        if self.crop:
+            b = np.asarray(self.bounds, dtype=np.float64).reshape(3, 2)
+            keep &= np.all((pos >= b[:, 0]) & (pos <= b[:, 1]), axis=1)
         if volume is None:
             radius = np.full(n, 2.0 / self._px_per_m)  # 2 px
         else:

@@ -12,6 +12,8 @@ from laserdrop.scenes import geometry as g
 R = 10e-6  # [m]
 DX = 0.5e-6
 RHO = 7000.0  # liquid density at the cut-off [kg/m^3]
+DEPTH = 7.0 * DX  # [m] bulk depth of these cases: 7 particle sizes
+LINK = 0.3 * DX  # [m] cell gap that links: one smoothing length 1.3 DX between centres
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +31,8 @@ def _state(p: g.Particles, stretch: dict[float, np.ndarray]):
 
 def _measure(p: g.Particles, vol: np.ndarray, mass: np.ndarray, **kw) -> cv.CavitationReport:
     body = voxel_body(p.positions, vol, DX)
-    return cv.cavitation(p.positions, vol, mass, np.full(p.n, 1.3 * DX), RHO, body, **kw)
+    kw = {"depth": DEPTH, "link": LINK, **kw}
+    return cv.cavitation(p.positions, vol, mass, RHO, body, **kw)
 
 
 def _near(p: g.Particles, centre, radius: float) -> np.ndarray:
@@ -69,7 +72,7 @@ def test_spall_layer_is_not_bulk(ball):
     # the hemispherical shell's centroid lies inside the body (why a centroid alone cannot tell spall)
     assert 0.3 * R < rep.spall.centroids[0, 2] < 0.7 * R
     # with a shallow limit it would count as bulk
-    assert _measure(ball, *_state(ball, {2.0: shell}), depth=1.0).bulk.count == 1
+    assert _measure(ball, *_state(ball, {2.0: shell}), depth=1.0 * DX).bulk.count == 1
 
 
 def test_spall_and_bulk_together(ball):
@@ -84,8 +87,8 @@ def test_spall_and_bulk_together(ball):
 
 
 def test_link_length_separates_or_joins_two_lobes(ball):
-    """Two cavitated lobes with one intact particle layer between them: two regions with link 1 h,
-    one with link 2 h (2.6 spacings reach over the wall)."""
+    """Two cavitated lobes with one intact particle layer (DX thick) between them: two regions with a
+    link of 0.3 DX, one with a link of 1.6 DX (it reaches over the wall)."""
     z = ball.positions[:, 2]
     rxy = np.hypot(ball.positions[:, 0], ball.positions[:, 1])
     wall = np.isclose(z, 0.5 * DX)  # the lattice layer at z = +DX/2 stays intact
@@ -93,10 +96,10 @@ def test_link_length_separates_or_joins_two_lobes(ball):
     lower = (rxy < 2.5e-6) & (z < 0.0) & (z > -4e-6)
     assert wall.sum() > 0 and not np.any(wall & (upper | lower))
     state = _state(ball, {1.5: upper | lower})
-    one = _measure(ball, *state, link=1.0)
+    one = _measure(ball, *state, link=0.3 * DX)
     assert one.bulk.count == 2
     assert one.bulk.centroids[:, 2].min() < 0.0 < 0.5 * DX < one.bulk.centroids[:, 2].max()
-    two = _measure(ball, *state, link=2.0)
+    two = _measure(ball, *state, link=1.6 * DX)
     assert two.bulk.count == 1
     assert one.bulk_volume == pytest.approx(two.bulk_volume, rel=1e-12)
 

@@ -28,8 +28,12 @@ def _cells(p: g.Particles, keep: np.ndarray) -> float:
     return float(p.volumes[~keep].sum())
 
 
+DEPTH = 7.0 * DX  # [m] bulk depth of these cases: 7 particle sizes
+PROBE = 1.45 * DX  # [m] from the cell walls: a ball of one particle size (2 voxels) on the stamped grid
+
+
 def _hollow(x, v, **kw) -> hl.HollowReport:
-    return hl.hollow(x, v, DX, **kw)
+    return hl.hollow(x, v, DX, **{"depth": DEPTH, "probe": PROBE, **kw})
 
 
 def test_solid_bodies_have_no_hollow(sphere):
@@ -37,7 +41,7 @@ def test_solid_bodies_have_no_hollow(sphere):
     assert rep.hollow.count == 0 and rep.hollow.volume == 0.0 and rep.pockets.count == 0
     assert rep.hollow.centroids.shape == (0, 3) and rep.voxel == pytest.approx(0.5 * DX)
     pg = g.pseudo_grid_sphere(R, 12)
-    assert hl.hollow(pg.positions, pg.volumes, pg.spacing).hollow.count == 0
+    assert hl.hollow(pg.positions, pg.volumes, pg.spacing, depth=DEPTH, probe=1.45 * pg.spacing).hollow.count == 0
     rng = np.random.default_rng(1)  # the liquid radius has margin: a jittered lattice stays solid
     x = sphere.positions + rng.uniform(-0.2, 0.2, sphere.positions.shape) * DX
     rep = _hollow(x, sphere.volumes)
@@ -57,9 +61,8 @@ def test_spherical_hole(sphere):
     assert rep.raw_volume < 0.8 * h.volume  # the raw voxels lie 1.1 s from the centres
     np.testing.assert_allclose(h.centroids[0], c, atol=0.3 * DX)
     np.testing.assert_allclose(h.extent[0], 2 * rh, atol=2.0 * DX)
-    # deepest point: the top of the hole at the droplet's centre, R below the surface (less the 0.7 s
-    # by which the raw voxels stay inside the hole's wall)
-    assert R - 1.5 * DX < h.depth[0] < R
+    # deepest point: the top of the hole's wall at the droplet's centre, R below the surface
+    assert h.depth[0] == pytest.approx(R, abs=0.6 * DX)
     raw = _hollow(sphere.positions[keep], sphere.volumes[keep], wall_correction=False)
     assert raw.hollow.volume == pytest.approx(rep.raw_volume)
 
@@ -74,6 +77,7 @@ def test_two_holes_largest_first(sphere):
     assert h.volume == pytest.approx(_cells(sphere, keep), rel=0.03)
 
 
+@pytest.mark.slow
 def test_emptied_into_a_shell_with_stray_particles(sphere):
     """The late droplet: a thick liquid shell around a large empty core with a few particles left in it."""
     x, v = sphere.positions, sphere.volumes
@@ -102,19 +106,20 @@ def _pinhole_shell(sphere: g.Particles, radius: float) -> np.ndarray:
     return _outside_ball(sphere, [0.0, 0.0, 0.0], 0.5 * R) & ~channel
 
 
+@pytest.mark.slow
 def test_pinhole_in_the_shell(sphere):
     x, v = sphere.positions, sphere.volumes
     closed = _outside_ball(sphere, [0.0, 0.0, 0.0], 0.5 * R)
     ref = _hollow(x[closed], v[closed]).hollow.volume
     assert ref == pytest.approx(_cells(sphere, closed), rel=0.03)
-    # a channel one cell wide (the 4 lattice columns around the axis): the default probe of one
+    # a channel one cell wide (the 4 lattice columns around the axis): the probe of one
     # particle size does not pass it, the hollow behind it stays
     pin = _pinhole_shell(sphere, 1.0 * DX)
     rep = _hollow(x[pin], v[pin])
     assert rep.hollow.count == 1
     assert rep.hollow.volume == pytest.approx(ref, rel=0.05)
     # ... while a flood fill (probe 0) leaks through it
-    assert _hollow(x[pin], v[pin], probe_factor=0.0).hollow.count == 0
+    assert _hollow(x[pin], v[pin], probe=0.0).hollow.count == 0
     # a wide opening (6 cells across) is open for the probe too
     wide = _pinhole_shell(sphere, 3.0 * DX)
     assert _hollow(x[wide], v[wide]).hollow.count == 0
@@ -159,7 +164,7 @@ def test_disc_with_hole():
     d = g.lattice_disc(R, R / 40.0)
     c, rh = np.array([0.2 * R, -0.3 * R]), 0.3 * R
     keep = _outside_ball(d, c, rh)
-    rep = hl.hollow(d.positions[keep], d.volumes[keep], d.spacing)
+    rep = hl.hollow(d.positions[keep], d.volumes[keep], d.spacing, depth=7.0 * d.spacing, probe=1.45 * d.spacing)
     assert rep.hollow.count == 1 and rep.hollow.centroids.shape == (1, 2)
     assert rep.hollow.volume == pytest.approx(math.pi * rh**2, rel=0.05)
     np.testing.assert_allclose(rep.hollow.centroids[0], c, atol=0.3 * d.spacing)

@@ -1,6 +1,7 @@
 """``laserdrop bench`` keeps going past a case that fails, and says so in its tables."""
 
 import numpy as np
+import pytest
 from conftest import use_backend
 
 from laserdrop.app import bench, bench_report
@@ -31,6 +32,7 @@ def test_a_failed_case_is_a_row_and_the_bench_goes_on(tmp_path, monkeypatch):
     assert (tmp_path / "speed_vs_error.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_implosion_rows_against_the_radial_reference(tmp_path):
     """The implosion's error falls with resolution, its rows name the measure, bench.md gives the order."""
     use_backend("cpu", "f64")
@@ -54,3 +56,35 @@ def test_the_roofline_peak_is_read_off_the_cpu():
     assert bench_report.cpu_peak("flags\t: fpu sse2 avx avx2 fma\ncpu MHz\t: 2445.4\n") == ("AVX2", 4, 2445.4e6)
     assert bench_report.cpu_peak("flags : fpu avx avx2 avx512f\ncpu MHz : 2600.0\n")[:2] == ("AVX-512", 8)
     assert bench_report.cpu_peak("")[:2] == ("SSE2", 2)
+
+
+def test_the_gpu_worker_keeps_failed_cases_and_compares_backends(tmp_path, monkeypatch):
+    """bench/gpu.sh runs one case per process (app/bench_worker.py): a watchdog stop, a timeout (the shell's
+    `failed`) are FAILED rows; the report compares cuda against the cpu at each one's default precision."""
+    import json
+
+    from laserdrop.app import bench_worker
+
+    use_backend("cpu", "f64")
+
+    def stopped(preset, steps):
+        raise PhysicsError("invalid state at step 7, t=2e-09 s: particle 5 has density nan")
+
+    monkeypatch.setattr(bench, "droplet_case", stopped)
+    row = bench_worker.run_case(tmp_path, "cpu", "f64", "preset", ["coarse", "5"])
+    assert row["case"] == "droplet_coarse_to_9ns" and row["error_name"].startswith("FAILED: invalid state at step 7")
+    bench_worker._failed(tmp_path, "cuda", "f32", "timeout after 90 s", "big", ["10"])
+    rho = np.linspace(7300.0, 7400.0, 40)
+    for arch, prec, wall, r in (("cpu", "f64", 10.0, rho), ("cuda", "f32", 0.5, rho * (1 + 1e-6))):
+        base = {"case": "droplet_finer_to_9ns", "arch": arch, "device": arch, "precision": prec, "particles": 40,
+                "order": "muscl", "riemann": "adaptive", "steps": 9, "wall_s": wall, "error": float("nan"),
+                "error_name": "", "host_reads_per_step": 1.0}
+        path = tmp_path / "rows" / f"droplet_finer_to_9ns_{arch}_{prec}"
+        path.with_suffix(".json").write_text(json.dumps(base))
+        np.savez(path.with_suffix(".npz"), density=r, pressure=r)
+    rows = bench_worker.report(tmp_path, ["cuda", "cpu"])
+    assert len(rows) == 4
+    md = (tmp_path / "bench.md").read_text()
+    assert "FAILED: timeout after 90 s" in md and "FAILED: invalid state at step 7" in md
+    (line,) = [ln for ln in (tmp_path / "backends.md").read_text().splitlines() if "droplet_finer" in ln]
+    assert "| f64 vs f32 | cpu | 20.00 | 1.00e-06 |" in line

@@ -209,3 +209,11 @@ def test_ctrl_c_while_compiling_leaves_an_overwritten_run_untouched(tmp_path, ca
     assert capsys.readouterr().err.strip() == ("laserdrop: interrupted by SIGINT before the run started; "
                                                "nothing was written")
     assert [p.name for p in out.iterdir()] == ["summary.json"]
+
+
+def test_the_error_line_prints_whatever_errors_the_scene_reports():
+    """Each scene names its own errors (the tube: l1_density, ...; the implosion: l1_pressure_max, ...)."""
+    assert cli._errors_line({"l1_density": 4.72e-4, "compared_particles": 900, "compared_range": [0.0, 1.0]}) == \
+        "l1_density 4.720e-04, compared_particles 900"
+    assert cli._errors_line({"l1_pressure_max": 0.013, "isotropy_max": None}) == "l1_pressure_max 1.300e-02"
+    assert cli._errors_line(None) == "" and cli._errors_line({"ok": True}) == ""

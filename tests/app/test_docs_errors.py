@@ -23,7 +23,8 @@ def _rows():
             continue
         cmd = m["cmd"].replace("\u2502", "|")
         needs_files = any(w in cmd for w in ("--out", "--resume", "cuda", "<")) or "run directory" in m["msg"]
-        if not cmd.startswith("laserdrop run scenes/") or needs_files:
+        bundled = re.fullmatch(r"laserdrop (run|sweep) [A-Za-z_]+", cmd)  # a name, looked up among scenes/
+        if not (cmd.startswith("laserdrop run scenes/") or bundled) or needs_files:
             continue  # the ones that need files, runs or devices are covered by tests/app/test_cli.py
         yield pytest.param(cmd, m["msg"].replace("\u2502", "|"), int(m["code"]), id=m["what"].strip())
 

@@ -26,6 +26,7 @@ DROPLET = ["droplet.preset='custom'", "droplet.resolution=4.0", "time.end=2e-9",
 OWN = {"run.log", "summary.json", "scene.toml"}  # times, and the key itself
 
 
+@pytest.mark.slow
 def test_background_writes_the_same_files_as_the_run_itself(tmp_path):
     use_backend("cpu", "f64", threads=1)
     for bg in ("true", "false"):

@@ -81,6 +81,7 @@ def assert_same_run(a: Path, b: Path, rtol: float = 0.0) -> None:
                                                                      sb["errors"]["l1_density"], rtol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", ["f64", "f32"])
 def test_interrupted_twice_and_resumed_equals_uninterrupted_bitwise(tmp_path, monkeypatch, precision):
     use_backend("cpu", precision, threads=1)
@@ -120,6 +121,7 @@ def test_interrupted_twice_and_resumed_equals_uninterrupted_bitwise(tmp_path, mo
     assert "finished:" in log
 
 
+@pytest.mark.slow
 def test_resume_with_all_threads_agrees_to_round_off(tmp_path, monkeypatch):
     use_backend("cpu", "f64")
     cfg = tube(["checkpoint.every_minutes=1e-9", "checkpoint.keep=1"])  # a checkpoint after every step
@@ -134,6 +136,7 @@ def test_resume_with_all_threads_agrees_to_round_off(tmp_path, monkeypatch):
     assert_same_run(tmp_path / "full", tmp_path / "cut", rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_resume_refuses_another_scene_arch_precision_and_wrong_directories(tmp_path, monkeypatch):
     use_backend("cpu", "f64")
     cfg = tube()
@@ -186,6 +189,7 @@ def _poison(monkeypatch, at_step: int, particle: int = 5):
     monkeypatch.setattr(Simulation, "step", step)
 
 
+@pytest.mark.slow
 def test_watchdog_stops_names_where_and_keeps_last_good_checkpoint(tmp_path, monkeypatch, capsys):
     use_backend("cpu", "f64")
     d = tmp_path / "run"
@@ -222,6 +226,7 @@ def test_watchdog_on_collapsing_time_step(monkeypatch):
         sim.advance_to(4e-9)
 
 
+@pytest.mark.slow
 def test_step_limit_keeps_a_checkpoint_and_resume_may_raise_it(tmp_path):
     use_backend("cpu", "f64")
     d = tmp_path / "run"
@@ -233,6 +238,7 @@ def test_step_limit_keeps_a_checkpoint_and_resume_may_raise_it(tmp_path):
     assert "changed on resume: time.max_steps = 12 -> 10000000" in (d / "run.log").read_text()
 
 
+@pytest.mark.slow
 def test_droplet_resume_continues_timeline_and_probe(tmp_path, monkeypatch):
     """The run's outputs keep per-frame state (timeline rows, probe flag): a checkpoint carries it (JSON,
     no pickle), so the resumed timeline.csv equals the uninterrupted one."""
@@ -254,6 +260,7 @@ def test_droplet_resume_continues_timeline_and_probe(tmp_path, monkeypatch):
         assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "cut" / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_sigterm_to_a_running_process_then_resume(tmp_path):
     use_backend("cpu", "f64", threads=1)
     sets = ["tube.particles=300", "time.end=40e-9", "time.cfl=0.1", "output.frames=3", "checkpoint.every_steps=5"]

@@ -75,6 +75,28 @@ def test_studies_resolve():
     cut = load_sweep(ROOT / "scenes" / "studies" / "cutoff.toml")
     assert [v.cfg["eos"]["p_cut"] for v in cut.variants] == [-1.9e9, -1e9, -1e8, -5e7, -1e7, -1e6]
     assert {v.cfg["time"]["end"] for v in res.variants + cut.variants} == {70e-9}
+    cfl = load_sweep("cfl")  # a bundled study by name
+    assert [v.cfg["time"]["cfl"] for v in cfl.variants] == [0.15, 0.2, 0.3, 0.4, 0.5, 0.6]
+    assert cfl.report["kind"] == "table" and "timeline.hollow_volume_70ns" in cfl.report["columns"]
+    assert {v.cfg["render"]["p_range"][0] for v in cut.variants} == {-1.9e9}  # one colour scale for the grid
+
+
+def test_report_columns_come_from_each_summary(tmp_path):
+    from laserdrop.app.study_report import RunData, summary_entry, variant_rows
+
+    s = {"steps": 3, "sim_time": 1e-9, "wall_time": 2.0, "timeline": {"hollow_volume_70ns": 1.5e-14}}
+    assert summary_entry(s, "timeline.hollow_volume_70ns") == 1.5e-14 and summary_entry(s, "steps") == 3
+    assert summary_entry(s, "timeline.nothing") is None and summary_entry(s, "steps.deeper") is None
+    f = sweep_file(tmp_path / "s.toml", {"time.cfl": [0.3, 0.4]})
+    f.write_text(f.read_text() + 'columns = ["timeline.hollow_volume_70ns", "steps"]\n')
+    sw = load_sweep(f)
+    runs = [RunData(sw.variants[0], tmp_path / "a", "done", summary=s),
+            RunData(sw.variants[1], tmp_path / "b", "not run")]
+    rows = variant_rows(sw, runs)
+    assert rows[0]["timeline.hollow_volume_70ns"] == 1.5e-14 and rows[1]["timeline.hollow_volume_70ns"] is None
+    f.write_text(f.read_text().replace('columns = ["timeline.hollow_volume_70ns", "steps"]', "columns = [3]"))
+    with pytest.raises(Exception, match="dotted names"):
+        load_sweep(f)
 
 
 @pytest.mark.parametrize("body, values, extra, expect", [
@@ -124,6 +146,7 @@ def resolution(tmp_path_factory):
     return f, tmp / "out", rc
 
 
+@pytest.mark.slow
 def test_resolution_study_runs_in_worker_processes(resolution):
     f, out, rc = resolution
     assert rc == 0
@@ -168,6 +191,7 @@ def test_report_on_existing_results(resolution, capsys, tmp_path):
 
 
 # ---- the cut-off study on a Dask cluster -----------------------------------------------------------
+@pytest.mark.slow
 def test_cutoff_study_on_a_dask_local_cluster(tmp_path, no_backend):
     distributed = pytest.importorskip("distributed")
     render = [*TINY[:-1], "output.render=true", "render.view3d=false", "render.animations=false"]
@@ -188,6 +212,7 @@ def test_cutoff_study_on_a_dask_local_cluster(tmp_path, no_backend):
 
 
 # ---- failures and Ctrl-C ----------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_failed_variant_is_reported_and_the_others_finish(tmp_path, capsys):
     f = sweep_file(tmp_path / "s.toml", {"time.max_steps": [3, 100000]})
     line = one_line_error(capsys, ["sweep", str(f), "--out", str(tmp_path / "out"), "--jobs", "2"])
@@ -200,6 +225,7 @@ def test_a_failed_variant_is_reported_and_the_others_finish(tmp_path, capsys):
     assert "| max_steps=3 | failed |" in (out / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path):
     slow = ["droplet.preset='custom'", "droplet.resolution=6.0", "output.times=[]", "output.frames=2",
             "droplet.probe_time=1e-9", "output.render=false", "output.vtu=false", "checkpoint.every_steps=5"]

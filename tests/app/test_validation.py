@@ -17,6 +17,7 @@ def cpu():
 
 @pytest.mark.parametrize("case", [stability.colliding, stability.violent_tension, stability.unstable_step,
                                   stability.riemann_states])
+@pytest.mark.slow
 def test_stability_cases(case):
     check = case()
     assert check.passed, check
@@ -28,12 +29,14 @@ def test_adaptive_accuracy_on_random_pairs():
     assert check.detail["pairs_over_0.5%"] == 0, check  # measured: none of 2e4 (2e5 in the full suite)
 
 
+@pytest.mark.slow
 def test_droplet_at_rest_and_jittered(monkeypatch):
     monkeypatch.setattr(stability, "_size", lambda quick: ["droplet.preset='custom'", "droplet.resolution=5.0"])
     for check in (stability.rest(True), stability.jitter(True), stability.rest(True, "pseudo_grid")):
         assert check.passed, check
 
 
+@pytest.mark.slow
 def test_irregular_tube_within_twice_the_regular_error():
     check = stability.irregular(True)[1]
     assert check.passed, check
@@ -48,12 +51,28 @@ def test_report_and_suite_names(tmp_path):
     checks = run_validate(tmp_path, ["rayleigh-plesset"], quick=True)
     data = json.loads((tmp_path / "validate.json").read_text())
     assert [c["name"] for c in data["checks"]] == [c.name for c in checks]
-    assert "| rayleigh-plesset | weber |" in (tmp_path / "validate.md").read_text()
+    md = (tmp_path / "validate.md").read_text()
+    assert "| rayleigh-plesset | weber |" in md
+    assert f"{sum(c.passed for c in checks)} of 3 checks pass" in md
+    assert "| `rayleigh-plesset` | " in md.split("| suite | case |")[0]  # the summary comes first
+
+
+def test_summary_counts_and_names_the_failed_checks():
+    from laserdrop.app.validation.common import HEADLINE, Check, summary
+
+    checks = [Check("tension", "held_50_pressure", "centre pressure within 2%", 2.1e-3, True),
+              Check("tension", "torn_50_gap", "gap within 10%", 0.25, False),
+              Check("stability", "rest", "at rest", 5e-16, True)]
+    rows = summary(checks).splitlines()[2:]
+    assert rows[0] == "| `tension` | 1 of 2 | centre pressure within 2%: **0.0021** | torn_50_gap (0.25) |"
+    assert rows[1] == "| `stability` | 1 of 1 | at rest: **5e-16** | none |"  # no headline check: the first
+    assert set(HEADLINE) == set(parse_suites("all"))
     assert parse_suites("all")[0] == "shock_tube"
     with pytest.raises(ConfigError, match="--suite='tube' is not allowed"):
         parse_suites("tube")
 
 
+@pytest.mark.slow
 def test_focus_is_sampled_densely_around_the_reference_focus():
     from laserdrop.app.validation import radial
 
@@ -66,6 +85,7 @@ def test_focus_is_sampled_densely_around_the_reference_focus():
     assert max(p for _, p in samples) > 1e9  # the converging pulse reaches the centre in the window
 
 
+@pytest.mark.slow
 def test_a_nucleus_held_by_surface_tension_is_reported_not_compared(tmp_path, monkeypatch):
     from laserdrop.app.validation import rayleigh
 

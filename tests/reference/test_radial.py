@@ -1,6 +1,6 @@
 """Tests of the 1D radial Lagrangian reference (laserdrop.reference.radial) against references that can fail.
 
-Numbers in the thresholds are the measured values (NOTES.md) with a margin of about 1.5x.
+Numbers in the thresholds are measured values with a margin of about 1.5x.
 """
 
 import math
@@ -40,7 +40,7 @@ def test_fused_tait_matches_eos():
 
 
 RIEMANN_CASES = [  # (p_cut, p_L, u_L, p_R, u_R) [Pa, m/s]
-    (-1.9e9, 10e9, 0.0, 0.0, 0.0),  # DESIGN.md: p* = 4.127 GPa, u* = 229.38 m/s
+    (-1.9e9, 10e9, 0.0, 0.0, 0.0),  # docs/method.md: p* = 4.127 GPa, u* = 229.38 m/s
     (-1.9e9, 1.25e11, 0.0, 0.0, 0.0),  # p* = 3.536e10 Pa, u* = 1147.3 m/s
     (-1.9e9, 0.0, 100.0, 0.0, -100.0),  # two shocks
     (-1.9e9, 0.0, -50.0, 0.0, 50.0),  # two rarefactions, tension held
@@ -118,6 +118,7 @@ def test_planar_against_exact(name, p_cut, p_l, u_l, p_r, u_r, t, inner, limits)
 @pytest.mark.parametrize("geometry", ["cylindrical", "spherical"])
 @pytest.mark.parametrize("amplitude, t, max_err", [(0.5e9, 2.5e-9, 5e-4), (50e6, 9e-9, 7e-3)],
                          ids=["converging 0.5 GPa pulse", "through the focus, 50 MPa"])
+@pytest.mark.slow
 def test_smooth_pulse_converges_at_second_order(geometry, amplitude, t, max_err):
     """Gaussian pressure pulse at 0.55 R (width 0.05 R), at rest; L1 error of p against a run 4x finer
     than the finest. Measured rates 2.04-2.16 (2.5 ns) and 2.1-2.2 (9 ns, after the focus at ~7 ns); errors at

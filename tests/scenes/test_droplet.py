@@ -100,7 +100,8 @@ def test_droplet_run_writes_timeline_probe_and_frames(tmp_path):
     assert [float(r["time"]) for r in rows] == pytest.approx([0.0, 1e-9, 2e-9])
     for col in ("p_max", "p_max_x", "p_max_y", "p_max_z", "p_center", "center_empty", "bulk_cavitation_volume",
                 "bulk_cavitation_count", "spall_volume", "hollow_volume", "hollow_count", "mass",
-                "momentum_x", "momentum_y", "momentum_z", "kinetic_energy", "v_max"):
+                "momentum_x", "momentum_y", "momentum_z", "kinetic_energy", "v_max", "p_tait_min", "v_laser_mean",
+                "v_nonlaser_out_max", "momentum_z_nonlaser"):
         assert col in rows[0]
     assert float(rows[0]["kinetic_energy"]) == 0.0 < float(rows[-1]["kinetic_energy"])
     assert (d / "probe_line.csv").is_file() and (d / "probe_line.png").is_file()
@@ -112,7 +113,10 @@ def test_droplet_run_writes_timeline_probe_and_frames(tmp_path):
     assert (d / "slice.gif").is_file() and (d / "slice.mp4").is_file() and (d / "view3d.mp4").is_file()
     s = json.loads((d / "summary.json").read_text())
     assert s["particles"] == summary["particles"] and s["mass_drift_rel"] < 1e-13
-    assert s["laser_particles"] > 0
+    assert s["laser_particles"] > 0 and s["laser_energy"] > 0 and s["laser_volume"] > 0
+    # the load's momentum: the rest of the droplet is pushed down as much as the layer flies up
+    assert float(rows[-1]["momentum_z_nonlaser"]) < 0.0 < float(rows[-1]["v_laser_mean"])
+    assert float(rows[-1]["p_tait_min"]) <= float(rows[-1]["p_max"])
 
 
 def test_without_opengl_the_run_leaves_the_3d_views_out_with_a_warning(tmp_path, monkeypatch):

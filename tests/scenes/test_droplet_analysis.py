@@ -10,7 +10,7 @@ from conftest import use_backend
 
 from laserdrop import scenes
 from laserdrop.app.simulation import Simulation
-from laserdrop.scenes import droplet as dr
+from laserdrop.scenes import droplet_timeline as dr
 
 SMALL = ["droplet.preset='custom'", "output.render=false"]
 
@@ -39,8 +39,8 @@ def test_pseudo_grid_droplet_at_rest_stays_at_rest():
 
 
 def test_timeline_columns_are_never_nan():
-    # 7 spacings across the radius: a hollow can be at most ~7 sizes deep, so ask for 2
-    sim = _sim(["droplet.resolution=7.0", "time.end=2e-9", "droplet.bulk_depth=2.0"])
+    # 7 spacings across the radius (3.6 um): a hollow can be at most ~7 sizes deep, so ask for 2 (7 um)
+    sim = _sim(["droplet.resolution=7.0", "time.end=2e-9", "droplet.bulk_depth=7e-6"])
     sim.advance_to(2e-9)
     f = sim.fields()
     row = sim.scene.measure(1, sim.t, f)

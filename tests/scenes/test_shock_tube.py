@@ -164,8 +164,8 @@ def test_vulkan_agrees_with_cpu_f32():
     d_rho = np.abs(c["density"] - v["density"])
     assert d_rho.max() <= 1e-5 * np.abs(c["density"]).max()
     # the pressure is p(rho): it agrees as far as the density does, through the EoS's slope c^2 (n (p + B) / p
-    # ~ 10 times the relative density difference at 10 GPa: 1.2e-5 of the largest pressure on an AMD EPYC,
-    # from 1.1e-6 in density), above the f32 floor of B ((rho / rho0)^n - 1), a few B eps
+    # ~ 10 times the relative density difference at 10 GPa: about 1e-5 of the largest pressure from 1e-6 in
+    # density), above the f32 floor of B ((rho / rho0)^n - 1), a few B eps
     floor = 8.0 * sim.eos.B * np.finfo(np.float32).eps
     assert np.all(np.abs(c["pressure"] - v["pressure"]) <= 2.0 * c["sound_speed"] ** 2 * d_rho + floor)
     assert np.abs(c["velocity"] - v["velocity"]).max() <= 1e-5 * np.abs(c["velocity"]).max()

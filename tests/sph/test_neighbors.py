@@ -1,11 +1,14 @@
-"""Cell-list neighbour search against brute force, on cpu (f32, f64) and vulkan (f32), 1D to 3D."""
+"""Cell-list neighbour search against brute force, on cpu (f32, f64) and vulkan (f32), 1D to 3D; the grid
+computed on the device, the table layouts and the multi-level scan."""
 
 import numpy as np
 import pytest
 import taichi as ti
 from conftest import use_backend
 
+from laserdrop import backend
 from laserdrop.errors import BackendError, PhysicsError
+from laserdrop.sph import cells, device
 from laserdrop.sph.neighbors import NeighborList
 
 CAPACITY = 2048
@@ -214,3 +217,102 @@ def test_loop_limiter_probe(arch):
     assert cut1 == (1 if done1 < 70000 else 0)
     if arch == "cpu":
         assert done1 == 70000
+
+
+@pytest.mark.parametrize("precision", ["f32", "f64"])
+def test_device_grid_is_the_host_grid_bit_for_bit(precision):
+    """The grid is computed on the device now (no read of the bounds): the same cell size, 1 / s and
+    dims as the host formulas (cells.reference), also where max_cells makes the cells grow."""
+    dt = np.float32 if precision == "f32" else np.float64
+    rng = np.random.default_rng(5)
+    grown = 0
+    for trial in range(12):
+        max_cells = [None, 64, 500, 4096][trial % 4]
+        nl, x, r = _setup("cpu", precision, 3, max_cells=max_cells)
+        n = int(rng.integers(1, 1500))
+        pos = rng.normal(0.0, 1e-5, (n, 3)) * rng.uniform(0.1, 10.0, 3)
+        if trial % 3 == 0:
+            pos[: 1 + trial // 3] *= 1e3  # far outliers
+        rad = np.full(n, rng.uniform(1e-7, 5e-6))
+        if trial == 5:
+            rad[:] = 0.0  # zero support: the cell size falls back on the extent
+        pos, rad = _load(x, r, pos, rad, precision)
+        nl.build(x, r, n)
+        lo, hi = pos.min(axis=0), pos.max(axis=0)
+        s, dims = cells.reference(hi - lo, float(rad.max()), precision == "f64", nl.max_cells)
+        assert nl.dims == dims, trial
+        assert nl.cell_size == float(dt(s)), trial
+        assert float(nl._gf.to_numpy()[3]) == float(dt(1.0 / s)), trial
+        assert np.array_equal(nl.origin, lo)
+        grown += s > 1.01 * rad.max() > 0.0
+        _check(nl, pos, rad)
+    assert grown >= 3  # the growth of the cells (with its pow) was taken
+
+
+def test_layouts_give_identical_lists():
+    """nbr[i, k] with k fastest (cpu) or i fastest (GPU backends): the same counts and lists."""
+    use_backend("cpu", "f64")
+    pos, rad = _random_points(3, 1500, seed=13)
+    got = []
+    for layout in ("ij", "ji"):
+        nl = NeighborList(3, 1600, MAX_NB, layout=layout)
+        x = ti.Vector.field(3, float, 1600)
+        r = ti.field(float, 1600)
+        _load(x, r, pos, rad, "f64")
+        nl.build(x, r, len(pos))
+        assert nl.layout == layout
+        got.append(_lists(nl))
+    assert np.array_equal(got[0][0], got[1][0])
+    for i in range(len(pos)):
+        assert np.array_equal(got[0][1][i, : got[0][0][i]], got[1][1][i, : got[1][0][i]])
+    with pytest.raises(ValueError, match="layout"):
+        NeighborList(3, 10, 8, layout="kji")
+
+
+def test_multi_level_scan_and_tree(monkeypatch):
+    """GPU-sized leaves and blocks (several levels of the scan and of the bounds tree) on the cpu: the
+    list equals brute force and the one of the cpu sizes, order included."""
+    pos, rad = _random_points(3, 1800, seed=17)
+    got = []
+    for tun in (device.TUNING["cpu"], device.Tuning(16, 4, "ji")):
+        monkeypatch.setitem(device.TUNING, "cpu", tun)
+        use_backend("cpu", "f32")
+        nl = NeighborList(3, 2000, MAX_NB, max_cells=3000)
+        x = ti.Vector.field(3, float, 2000)
+        r = ti.field(float, 2000)
+        p, q = _load(x, r, pos, rad, "f32")
+        nl.build(x, r, len(pos))
+        _check(nl, p, q)
+        got.append((*_lists(nl), nl.order()))
+    assert len(cells.scan_levels(3000, 4)) == 5
+    assert np.array_equal(got[0][0], got[1][0]) and np.array_equal(got[0][2], got[1][2])
+    for i in range(len(pos)):
+        assert np.array_equal(got[0][1][i, : got[0][0][i]], got[1][1][i, : got[1][0][i]])
+
+
+def test_launch_reads_nothing_and_counts_the_extra_points():
+    """launch(): no host read; the point count is n plus the device's extra count (clipped to its cap)."""
+    nl, x, r = _setup("cpu", "f64", 2)
+    pos, rad = _random_points(2, 600, seed=19)
+    pos, rad = _load(x, r, pos, rad, "f64")
+    extra = ti.field(ti.i32, 1)
+    extra.from_numpy(np.array([250], dtype=np.int32))
+    reads = backend.host_reads()
+    nl.launch(x, r, 400, 400, extra, 200)
+    assert backend.host_reads() == reads
+    st = nl.status.to_numpy()
+    nl.check(st)
+    assert nl.n_points == 600
+    g = _check_rows(nl, pos, rad)
+    assert g.shape == (400, 600)
+
+
+def _check_rows(nl: NeighborList, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
+    """Lists of the first nl.n particles among all nl.n_points: brute force up to near-ties."""
+    count, nbr = _lists(nl)
+    g = np.zeros((nl.n, nl.n_points), bool)
+    for i in range(nl.n):
+        g[i, nbr[i, : count[i]]] = True
+    inside, tie = _brute(pos[: nl.n_points], rad[: nl.n_points])
+    assert not ((g != inside[: nl.n]) & ~tie[: nl.n]).any()
+    return g

@@ -212,8 +212,7 @@ def test_adaptive_random_pairs_against_exact(arch):
 
 
 # Double rarefactions from tens of GPa to near 0 Pa, where p* is a small part of either side's p + B:
-# the random search found the first (stop 19: p* 25.8 against 28.2 MPa), a sweep of 1e5 random pairs
-# the others (20%, 15% and 13% off before the deep-rarefaction fit H of tait_fits).
+# a random search over pairs found them (p* up to 20% off without the deep-rarefaction fit H of tait_fits).
 DEEP_RAREFACTIONS = [  # (p_l, u_l, p_r, u_r)
     (125e9, -2000.0, 83642943118.17322, 2000.0),
     (6.347e10, -1973.0, 8.808e10, 1386.0),

@@ -1,12 +1,15 @@
-"""The stable step is the ALE Courant condition cfl h / (c + |u - u0|): the same in every frame."""
+"""The stable step is the ALE Courant condition cfl h / (c + |u - u0|): the same in every frame; it comes
+with the rest of the step's report in one host read."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from conftest import use_backend
 
-from laserdrop import scenes
+from laserdrop import backend, scenes
 from laserdrop.app.simulation import Simulation
+from laserdrop.errors import PhysicsError
 
 SMALL = ["droplet.preset='custom'", "droplet.resolution=5.0", "output.render=false"]
 
@@ -32,3 +35,46 @@ def test_a_translating_droplet_takes_the_steps_of_one_at_rest():
     scale = np.abs(fa["pressure"]).max()
     assert np.abs(fa["pressure"] - fb["pressure"]).max() < 1e-6 * scale
     assert fb["slip"].max() < 0.2 * a.eos.c0  # the slip is the shifting velocity and the half-step
+
+
+# scenes/droplet.toml (the quarter x > 0, y > 0 with mirror ghosts), small
+QUARTER = ["droplet.preset='custom'", "droplet.resolution=5.0", "output.render=false"]
+
+
+def test_one_host_read_per_step_and_what_it_brings():
+    """The step's report is the only device-to-host read of the time loop: stable step, first invalid
+    particle, energy, pair count, neighbour status and ghosts wanted, in one small field."""
+    use_backend("cpu", "f64")
+    sim = Simulation(scenes.load("droplet", QUARTER))
+    assert sim.mirror is not None
+    reads = backend.host_reads()
+    sim.advance_steps(6)
+    assert backend.host_reads() - reads == 6 and sim.host_reads_per_step == 1.0
+    dt = sim.stable_dt()
+    rep = sim.integrator.last
+    f = sim.fields(whole=False)
+    assert rep["bad"] == -1 and 0.0 < dt <= sim.integrator.cfl * np.min(f["h"] / (f["sound_speed"] + f["slip"]))
+    assert rep["pairs"] == sim.nl.pairs() > 0
+    wanted = rep["ghosts"]
+    assert sim.mirror.select() == sim.n + wanted and wanted > 0
+    sim.advance_to(sim.t + 3 * dt)
+    assert sim.host_reads_per_step == 1.0
+
+
+def test_neighbour_errors_are_raised_from_the_report():
+    """The neighbour list's status reaches the host in the report; the step raises before it changes
+    anything, with the messages of the old host checks."""
+    use_backend("cpu", "f64")
+    sim = Simulation(scenes.load("droplet", [*QUARTER, "scheme.max_neighbors=10"]))
+    with pytest.raises(PhysicsError, match=r"at step 1, t=0 s: particle \d+ has \d+ neighbours, more than "
+                                           r"max_neighbors=10: raise scheme.max_neighbors"):
+        sim.advance_steps(1)
+    sim = Simulation(scenes.load("droplet", QUARTER))
+    st = sim.state()
+    st["arrays"]["x"][3, 1] = np.nan
+    sim.load_state(st)
+    x0 = sim.ps.x.to_numpy()[: sim.n]
+    with pytest.raises(PhysicsError, match=r"at step 1, t=0 s: neighbour search: \d+ positions or support radii are "
+                                           "NaN or infinite"):
+        sim.advance_steps(1)
+    assert np.array_equal(sim.ps.x.to_numpy()[: sim.n], x0, equal_nan=True)  # nothing was updated

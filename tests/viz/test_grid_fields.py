@@ -1,5 +1,6 @@
-"""SPH interpolation onto grids (laserdrop.viz.fields): the kernels, the scattered kernel sums and the
-Shepard interpolation, checked against laserdrop.sph.kernels and laserdrop.analysis.probes.line_probe."""
+"""SPH interpolation onto grids (laserdrop.viz.fields): the scattered kernel sums and the
+Shepard interpolation, checked against laserdrop.analysis.probes.line_probe (the kernels themselves:
+tests/analysis/test_kernels_np.py)."""
 
 from __future__ import annotations
 
@@ -9,17 +10,6 @@ from viz_data import R, lattice_sphere
 
 from laserdrop.analysis.probes import line_probe
 from laserdrop.viz.fields import KERNELS, Grid, kernel_sums, kernel_w, shepard
-
-
-@pytest.mark.parametrize("kernel", KERNELS)
-def test_kernel_matches_the_solver_kernel(kernel):
-    from laserdrop.sph import kernels
-
-    ref = kernels.make(kernel, 3)
-    h = np.array([0.7e-6, 1.3e-6, 2.9e-6])
-    r = np.linspace(0.0, 6e-6, 301)[:, None]
-    assert np.allclose(kernel_w(r, h, kernel), ref.w_np(r, h), rtol=1e-13, atol=0.0)
-    assert kernel_w(2.0 * h, h, kernel).max() == 0.0  # support 2h
 
 
 def random_particles(n: int, seed: int = 0):

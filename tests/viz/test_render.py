@@ -1,4 +1,4 @@
-"""The slice image, the 1D/2D views, animations and run re-rendering (laserdrop.viz, laserdrop.app.views).
+"""The slice image, the 1D/2D views, animations and run re-rendering (laserdrop.viz, laserdrop.app.render).
 
 All data are synthetic (viz_data): a cubic-lattice sphere (50 um diameter) with a radial pressure
 field that only loads the upper half and a velocity field, checked through the pixels of the images.
@@ -17,7 +17,7 @@ import pytest
 from viz_data import R, fields, has_colorbar, lattice_sphere, non_white, only_files, rgb
 
 from laserdrop import scenes
-from laserdrop.app.views import rerender
+from laserdrop.app.render import rerender
 from laserdrop.config.load import dumps
 from laserdrop.errors import OutputError
 from laserdrop.io.vtk import point_data, write_pvd, write_vtu
@@ -230,6 +230,7 @@ def test_render_run_views_and_errors(tmp_path):
         render_run(tmp_path / "missing", {}, 3)
 
 
+@pytest.mark.slow
 def test_render_run_1d_and_2d(tmp_path):
     x = np.linspace(-1e-3, 1e-3, 200)
     pos1 = np.stack([x, 0 * x, 0 * x], axis=1)
@@ -263,3 +264,19 @@ def test_render_command_options(tmp_path, capsys):
     assert main(["render", str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(e.startswith("laserdrop: error:") for e in err)
+
+
+def test_render_redraws_the_probe_with_the_cut_off(tmp_path):
+    from laserdrop.io.tables import write_csv
+
+    pos, dx = lattice_sphere(1000)
+    make_run(tmp_path, pos, dx, tags=(0,))
+    with pytest.raises(OutputError, match="this run has the views slice, view3d, cavity3d \\(comma"):
+        rerender(tmp_path, views=("probe",))  # no probe_line.csv: no probe view
+    y = np.linspace(-30e-6, 30e-6, 41)
+    write_csv(tmp_path / "probe_line.csv", [{"y": v, "density": 7290.0, "pressure": -5e7, "speed": 1.0} for v in y],
+              comments=["line probe along y at x = 0, z = 8 um, t = 9e-09 s (SPH, Shepard-normalised); SI units"])
+    out = rerender(tmp_path, views=("probe",), animations=False)
+    assert out == [str(tmp_path / "probe_line.png")] and non_white(rgb(tmp_path / "probe_line.png")).size
+    with pytest.raises(OutputError, match="slice, view3d, cavity3d, probe"):
+        rerender(tmp_path, views=("profile",))

@@ -12,6 +12,7 @@ from matplotlib import colormaps
 from viz_data import R, fields, lattice_sphere, non_white_mask
 
 from laserdrop.viz.slice import SliceRenderer
+from laserdrop.viz.style import pressure_norm
 
 EXT = (-30e-6, 30e-6, -30e-6, 30e-6)
 P_RANGE, V_RANGE = (0.0, 2e9), (0.0, 1000.0)
@@ -51,10 +52,12 @@ def test_linear_field_is_reproduced_inside_and_blank_outside(sphere):
     assert np.abs(got["speed"][inner] - exact_v[inner]).max() < 1.0
     assert np.isnan(got["pressure"][r > R + dx]).all()  # blank outside the liquid
     assert np.isfinite(got["pressure"][r < R - dx]).all()
-    # the image shows those values: a pixel in each half has the colour of the exact value
-    for y, z, value, cmap, rng in [(-10e-6, 6e-6, 1e9 + 2e13 * 6e-6, "viridis", P_RANGE),
-                                   (9e-6, -5e-6, 500.0 + 1e7 * 9e-6, "inferno", V_RANGE)]:
-        want = np.array(colormaps[cmap]((value - rng[0]) / (rng[1] - rng[0]))[:3]) * 255
+    # the image shows those values: a pixel in each half has the colour of the exact value (pressure on
+    # the symmetric-log scale of the colour bar, speed linear)
+    p_norm = pressure_norm(P_RANGE[0] * 1e-9, P_RANGE[1] * 1e-9)
+    for y, z, frac, cmap in [(-10e-6, 6e-6, float(p_norm((1e9 + 2e13 * 6e-6) * 1e-9)), "viridis"),
+                             (9e-6, -5e-6, (500.0 + 1e7 * 9e-6 - V_RANGE[0]) / (V_RANGE[1] - V_RANGE[0]), "inferno")]:
+        want = np.array(colormaps[cmap](frac)[:3]) * 255
         row, col = pixel(sr, y, z)
         assert np.abs(img[row, col] - want).max() < 12, (y, z)
     # outside the droplet the plot is white

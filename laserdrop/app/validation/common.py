@@ -1,5 +1,6 @@
 """What every validation suite shares: the :class:`Check` it reports, running a scene in memory, and
-the report (one table of every check with its number and verdict, as Markdown and JSON)."""
+the report: a summary by suite (checks passed, the headline number; README.md's validation table is a
+copy of it) and one table of every check with its criterion, number and verdict, as Markdown and JSON."""
 
 from __future__ import annotations
 
@@ -57,12 +58,38 @@ def finite(fields: dict[str, np.ndarray]) -> bool:
     return all(np.isfinite(fields[k]).all() for k in ("x", "density", "pressure", "velocity", "volume", "mass"))
 
 
+#: the check that heads each suite's row of the summary (the README's validation table)
+HEADLINE = {"shock_tube": "muscl_1000", "tension": "held_50_pressure", "stability": "adaptive_accuracy",
+            "implosion": "implosion_2d_before", "axisymmetric": "implosion_rz_before",
+            "acoustic": "acoustic_rz",
+            "rayleigh-plesset": "sigma_mu_effect"}
+
+
+def summary(checks: list[Check]) -> str:
+    """One row per suite: checks passed, the failed ones, and the headline check's criterion and number
+    (Markdown, the table README.md shows)."""
+    rows = []
+    for suite in dict.fromkeys(c.suite for c in checks):
+        mine = [c for c in checks if c.suite == suite]
+        head = next((c for c in mine if c.name == HEADLINE.get(suite)), mine[0])
+        failed = [c for c in mine if not c.passed]
+        rows.append({"suite": f"`{suite}`", "passed": f"{len(mine) - len(failed)} of {len(mine)}",
+                     "headline": f"{head.criterion}: **{head.value:.3g}**",
+                     "failed": ", ".join(f"{c.name} ({c.value:.3g})" for c in failed) or "none"})
+    return tables.markdown(rows, {"suite": "suite", "passed": "checks passed", "headline": "headline check: number",
+                                  "failed": "failed (number)"})
+
+
 def report(checks: list[Check], out: Path, info: dict[str, Any]) -> str:
-    """Write ``validate.md`` and ``validate.json`` into ``out``; return the Markdown table."""
+    """Write ``validate.md`` (the summary by suite, then every check) and ``validate.json`` into ``out``;
+    return the Markdown."""
     rows = [c.row() for c in checks]
     md = tables.markdown(rows, {"suite": "suite", "case": "case", "criterion": "criterion", "value": "value",
                                 "verdict": "verdict"}, {"value": ".4g"})
-    head = f"backend: {info['backend']}, machine: {info['machine']}, wall {info['wall_s']:.0f} s\n\n"
-    (out / "validate.md").write_text(head + md)
+    passed = sum(c.passed for c in checks)
+    head = (f"backend: {info['backend']}, machine: {info['machine']}, wall {info['wall_s']:.0f} s; "
+            f"{passed} of {len(checks)} checks pass\n\n")
+    text = head + summary(checks) + "\n" + md
+    (out / "validate.md").write_text(text)
     tables.write_json(out / "validate.json", {"info": info, "checks": [asdict(c) for c in checks]})
-    return head + md
+    return text

@@ -174,8 +174,9 @@ def riemann_states() -> Check:
 
 
 def adaptive_accuracy(quick: bool) -> Check:
-    """The random search that found the deep double rarefactions (stop 19): half the pressures uniform
-    in [p_cut, 125 GPa], half log-uniform in [1e-6, 125 GPa] Pa; velocities uniform in +-2000 m/s."""
+    """The adaptive solver against the exact one on random pairs: half the pressures uniform in
+    [p_cut, 125 GPa], half log-uniform in [1e-6, 125 GPa] Pa (deep double rarefactions from tens of
+    GPa to near 0 Pa are where an approximate p* + B is hardest); velocities uniform in +-2000 m/s."""
     from ...reference import tait_riemann as exact
 
     eos = Tait(7300.0, 2000.0, 7.15, p_cut=-50e6)
@@ -188,12 +189,11 @@ def adaptive_accuracy(quick: bool) -> Check:
     p = eos.pressure_tait(rho)  # the pressure of the density the exact solver is given
     rows = _pair_rows(eos, p, u)
     got = evaluate("adaptive", TaitFuncs(eos), rows)
-    err_p, err_u = np.empty(k), np.empty(k)
     z0 = eos.rho0 * eos.c0
-    for i in range(k):
-        st = exact.star_state(rho[i, 0], u[i, 0], rho[i, 1], u[i, 1], eos)
-        err_p[i] = abs(got[i, 2] - st.p) / max(abs(st.p), 1e6)
-        err_u[i] = abs(got[i, 1] - st.u) / (abs(u[i, 0] - u[i, 1]) + abs(p[i, 0] - p[i, 1]) / z0 + 1.0)
+    liq = exact.TaitLiquid.from_eos(eos)  # every pair at once, as exact.star_state solves one
+    p_ex, u_ex = exact.riemann(rho[:, 0], u[:, 0], rho[:, 1], u[:, 1], liq, tol=1e-12, speed=liq.c0)
+    err_p = np.abs(got[:, 2] - p_ex) / np.maximum(np.abs(p_ex), 1e6)
+    err_u = np.abs(got[:, 1] - u_ex) / (np.abs(u[:, 0] - u[:, 1]) + np.abs(p[:, 0] - p[:, 1]) / z0 + 1.0)
     w = int(np.argmax(err_p))
     worst = {"p_l": float(p[w, 0]), "u_l": float(u[w, 0]), "p_r": float(p[w, 1]), "u_r": float(u[w, 1])}
     return Check(S, "adaptive_accuracy", f"adaptive against exact, {k} random pairs (p_cut..125 GPa, +-2000 m/s): "

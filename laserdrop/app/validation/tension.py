@@ -6,7 +6,8 @@ long enough that the free-end waves do not reach the compared region (8 mm, 4000
 largest spacing is taken in the star plateau |x| < 0.8 c* t.  With p_cut = -1.9 GPa the
 exact solution holds the liquid in tension: a uniform centre state at p*(U) (-0.693 GPa at 50 m/s);
 checked at every frame: the centre pressure within 2% of p*, the largest spacing in the centre at
-most 1.1 initial spacings, the relative L1 density error at most 0.5%.  With p_cut = -50 MPa the
+most 1.1 initial spacings (the exact stretched spacing is rho0 / rho(p*): 1.027 at 50 m/s; the
+figure draws both), the relative L1 density error at most 0.5%.  With p_cut = -50 MPa the
 column tears: the gap between the two liquid columns at 250 ns against the exact
 (u_right - u_left) t.  Writes ``tension/tension.{csv,md,png}``.
 """
@@ -57,6 +58,7 @@ def held_frames(u: float, particles: int, length: float, t_end: float, frames: i
         rows.append({"u": u, "time": sim.t, "p_centre": float(f["pressure"][c].mean()), "p_exact": p_star,
                      "p_rel_err": rel(float(f["pressure"][c].mean()), p_star),
                      "max_spacing_over_dx": float(np.diff(xs).max() / sim.initial.spacing),
+                     "spacing_exact_over_dx": float(sim.eos.rho0 / sim.eos.density(p_star)),  # 1D: dx rho0 / rho*
                      "l1_density": sim.scene.errors(f, sim.t)["l1_density"]})
     return rows
 
@@ -80,11 +82,16 @@ def suite(out: Path, quick: bool = False, **options) -> list[Check]:
     tables.write_csv(out / "tension.csv", rows, precise=False)
     (out / "tension.md").write_text(tables.markdown(rows, list(rows[0]), {
         "time": ".3g", "p_centre": ".5g", "p_exact": ".5g", "p_rel_err": ".2e", "max_spacing_over_dx": ".3f",
-        "l1_density": ".2e"}) + f"\ntorn column (p_cut = -50 MPa, +-50 m/s): {gap}\n")
-    line_chart(out / "tension.png", [Series([r["time"] * 1e9 for r in rows if r["u"] == u],
-                                            [r["max_spacing_over_dx"] for r in rows if r["u"] == u], f"+-{u:g} m/s")
-                                     for u in (20.0, 50.0, 100.0)],
-               "t [ns]", "largest spacing in the centre / dx", "two rarefactions, p_cut = -1.9 GPa")
+        "spacing_exact_over_dx": ".3f", "l1_density": ".2e"}) + f"\ntorn column (p_cut = -50 MPa, +-50 m/s): {gap}\n")
+    series = []
+    for k, u in enumerate((20.0, 50.0, 100.0)):
+        r = [x for x in rows if x["u"] == u]
+        t = [x["time"] * 1e9 for x in r]
+        series += [Series(t, [x["max_spacing_over_dx"] for x in r], f"\u00b1{u:g} m/s: largest spacing", f"C{k}o-"),
+                   Series(t, [x["spacing_exact_over_dx"] for x in r], f"\u00b1{u:g} m/s: exact rho0 / rho(p*)",
+                          f"C{k}--")]
+    line_chart(out / "tension.png", series, "t [ns]", "spacing in the centre / initial spacing dx",
+               "two rarefactions, p_cut = -1.9 GPa: the stretched liquid against the exact star state")
     S = "tension"
     checks = []
     for u in (20.0, 50.0, 100.0):

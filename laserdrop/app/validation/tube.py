@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ... import backend
-from ...analysis.errors import observed_order
+from ...analysis.norms import observed_order
 from ...io import tables
 from ...viz.charts import Series, line_chart
 from .common import Check, finite, rel, simulate

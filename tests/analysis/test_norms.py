@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from laserdrop.analysis import conservation, errors
+from laserdrop.analysis import conservation, norms
 
 
 def test_conservation():
@@ -23,19 +23,19 @@ def test_l1_error_and_order():
     e = np.ones(11)
     v = e.copy()
     v[3] = 1.5
-    assert errors.l1_error(x, v, e) == pytest.approx(0.5 / 11.0)
-    assert errors.l1_error(x, v, e, x > 0.5) == 0.0
-    assert errors.l1_error(x, v, e, lambda xx: xx < 0.5) == pytest.approx(0.5 / 5.0)
+    assert norms.l1_error(x, v, e) == pytest.approx(0.5 / 11.0)
+    assert norms.l1_error(x, v, e, x > 0.5) == 0.0
+    assert norms.l1_error(x, v, e, lambda xx: xx < 0.5) == pytest.approx(0.5 / 5.0)
     with pytest.raises(ValueError):
-        errors.l1_error(x, v, np.zeros(11))
+        norms.l1_error(x, v, np.zeros(11))
     ns = np.array([50, 100, 200, 400])
-    assert errors.observed_order(ns, 3.0 * ns**-2.0) == pytest.approx(2.0)
+    assert norms.observed_order(ns, 3.0 * ns**-2.0) == pytest.approx(2.0)
     noisy = 0.7 * ns**-1.0 * (1 + 0.01 * np.array([1, -1, 1, -1]))
-    assert errors.observed_order(ns, noisy) == pytest.approx(1.0, abs=0.02)
-    assert errors.observed_order(ns, 1e-3 * ns**0.5) == pytest.approx(-0.5)  # diverging: negative
+    assert norms.observed_order(ns, noisy) == pytest.approx(1.0, abs=0.02)
+    assert norms.observed_order(ns, 1e-3 * ns**0.5) == pytest.approx(-0.5)  # diverging: negative
 
 
 
 def test_relative_l1():
-    assert errors.relative_l1([1.0, 3.0], [1.0, 2.0]) == pytest.approx(1.0 / 3.0)
-    assert errors.relative_l1([1.0, 3.0], [1.0, 2.0], scale=10.0) == pytest.approx(0.05)  # mean |v - e| / scale
+    assert norms.relative_l1([1.0, 3.0], [1.0, 2.0]) == pytest.approx(1.0 / 3.0)
+    assert norms.relative_l1([1.0, 3.0], [1.0, 2.0], scale=10.0) == pytest.approx(0.05)  # mean |v - e| / scale

@@ -1,0 +1,97 @@
+"""The acoustic suite: the droplet under a weak load against the linear acoustics of a liquid sphere.
+
+A load of P = 10 MPa (0.25% of B: the sound speed moves by (n + 1) P / (2 rho0 c0^2) = 1.4e-3, well
+inside the linear regime) in the shell of depth d = 5 um above z = 0, at rest, with the cut-off out of
+the way (p_cut = -3 GPa: the focus reaches about +-20 P); the pressure history on the axis at
+z = +R/2, 0 and -R/2 to 20 ns (the inward wave focuses at about 11 ns and reaches the far side by 20)
+against :class:`~laserdrop.reference.acoustic_sphere.AcousticSphere` of the same load, smoothed by the
+kernel's own width sigma = 0.516 h (the SPH interpolation of a field is that field smoothed about so).
+The criterion: at z = +R/2 (the arrivals from the loaded cap above it and their reflections) the
+compression and the tension impulses, int max(p, 0) dt and int min(p, 0) dt to 18 ns (the reference is
+quiet there from 17 ns), within 5% of the reference's.  They measure the pulses' strength and do not
+depend on how sharp a front is (the reference's pulses are square: the SPH fronts are spread over a
+few h and overshoot by a fraction of the jump, so the L1 difference of the histories, reported with
+the peaks, falls only at first order with R/dx).  The centre, where the waves focus, and z = -R/2,
+whose lobes run past any window's end, are reported, not checked.  In rings (axisymmetric,
+R/dx = 100: 15.7k rings) and in 3D (the lattice droplet quartered by its mirror planes, R/dx = 30:
+28k particles in the quarter).  Writes ``acoustic/acoustic.{csv,md}`` and ``acoustic/acoustic.png``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ... import scenes
+from ...io import tables
+from ...reference.acoustic_sphere import KERNEL_SIGMA, AcousticSphere, compare_history
+from ...viz.charts import overlay_plot
+from ..simulation import Simulation
+from .common import Check
+
+S = "acoustic"
+P_LOAD, DEPTH, T_END, DT_PROBE, WINDOW = 1e7, 5e-6, 20e-9, 0.05e-9, 18e-9
+WEAK = [f"laser.pressure={P_LOAD}", f"laser.depth={DEPTH}", "laser.partial='density'", "eos.p_cut=-3e9",
+        "output.render=false"]
+CASES = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=100.0"],
+         "3d": ['domain.symmetry=["x", "y"]', "droplet.preset='custom'", "droplet.resolution=30.0"]}
+QUICK = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=40.0"],
+         "3d": ['domain.symmetry=["x", "y"]', "droplet.preset='custom'", "droplet.resolution=16.0"]}
+TOL = 0.05
+
+
+def histories(over: list[str]) -> tuple[Simulation, np.ndarray, np.ndarray, np.ndarray]:
+    """Run the weak-load droplet of ``over``; (simulation, times [s], probe z [m], pressure (times, z))."""
+    cfg = scenes.resolve({"scene": "droplet"}, [*WEAK, *over, f"time.end={T_END}"])
+    sim = Simulation(cfg)
+    z = np.array([0.5, 0.0, -0.5]) * sim.scene.radius
+    pts = np.stack([np.zeros(3), np.zeros(3), z], axis=1)
+    times, rows = [0.0], [sim.scene._interpolate(sim.fields(), pts)["pressure"]]
+    t = 0.0
+    while t < T_END * (1 - 1e-9):
+        t = min(t + DT_PROBE, T_END)
+        sim.advance_to(t)
+        times.append(sim.t)
+        rows.append(sim.scene._interpolate(sim.fields(), pts)["pressure"])
+    return sim, np.array(times), z, np.array(rows)
+
+
+def case(name: str, over: list[str]) -> tuple[list[dict[str, Any]], Check, tuple]:
+    sim, t, z, p = histories(over)
+    h = sim.cfg["scheme"]["h_factor"] * sim.initial.spacing
+    sigma = KERNEL_SIGMA[sim.cfg["scheme"]["kernel"]] * h
+    ref = AcousticSphere.shell(sim.scene.radius, sim.eos.c0, sim.eos.rho0, P_LOAD, DEPTH, 0.0, smooth=sigma)
+    rows = []
+    win = t <= WINDOW * (1 + 1e-9)
+    for k, zk in enumerate(z):
+        q = ref.on_axis(np.full(t.shape, zk), t)
+        c = compare_history(t[win], p[win, k], q[win])
+        rows.append({"case": name, "z_um": zk * 1e6, "particles": sim.n_body, "simulated": sim.n,
+                     "sigma_um": sigma * 1e6, **c})
+    top = [r for r in rows if r["z_um"] > 0.0]
+    worst = max(abs(r[k] - 1.0) for r in top for k in ("compression_ratio", "tension_ratio"))
+    check = Check(S, f"acoustic_{name}", f"{'rings' if name == 'rz' else '3D quarter'}, {sim.n_body} particles, "
+                  f"0.01 GPa load: compression and tension impulses on the axis at z = +R/2 within {TOL:.0%} of "
+                  "linear acoustics (to 18 ns)", worst, worst < TOL, {"rows": rows})
+    lines = [(f"{name} z = {zk * 1e6:+.1f} µm", t * 1e9, p[:, k] * 1e-6) for k, zk in enumerate(z)]
+    lines += [(f"reference z = {zk * 1e6:+.1f} µm", t * 1e9, ref.on_axis(np.full(t.shape, zk), t) * 1e-6)
+              for zk in z]
+    return rows, check, lines
+
+
+def suite(out: Path, quick: bool = False, **options) -> list[Check]:
+    out.mkdir(parents=True, exist_ok=True)
+    rows, checks, panels = [], [], []
+    for name, over in (QUICK if quick else CASES).items():
+        r, c, lines = case(name, over)
+        rows += r
+        checks.append(c)
+        panels.append((f"{name}: pressure [MPa]", lines))
+    tables.write_csv(out / "acoustic.csv", rows, precise=False)
+    cols = ["case", "z_um", "particles", "sigma_um", "l1", "peak_ratio", "peak_time_shift", "compression_ratio",
+            "tension_ratio"]
+    (out / "acoustic.md").write_text(tables.markdown(rows, cols, dict.fromkeys(cols[1:], ".4g")))
+    overlay_plot(out / "acoustic.png", panels, "t [ns]", "weak-load droplet against linear acoustics")
+    return checks

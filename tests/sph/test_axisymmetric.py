@@ -1,0 +1,101 @@
+"""The axisymmetric (r, z) mode: ring measures, balance at the axis, conservation, a small implosion
+against the spherical reference, and the refusal of set-ups that are not axisymmetric."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import use_backend
+
+from laserdrop import scenes
+from laserdrop.app.simulation import Simulation
+from laserdrop.errors import ConfigError
+from laserdrop.scenes.axisymmetric import half_disc, revolve
+
+RZ = 'domain.geometry="axisymmetric"'
+
+
+def ball(extra=(), resolution=12.0):
+    use_backend("cpu", "f64")
+    return Simulation(scenes.resolve({"scene": "implosion"}, ["dim=3", RZ, f"implosion.resolution={resolution}",
+                                                              "output.render=false", *extra]))
+
+
+def test_ring_volumes_of_the_half_disc_sum_to_the_sphere():
+    radius = 25e-6
+    err = []
+    for res in (20, 40, 80):
+        g = half_disc(radius, radius / res)
+        assert (g.positions[:, 0] > 0).all()
+        err.append(abs(g.volumes.sum() / (4.0 / 3.0 * math.pi * radius**3) - 1.0))
+    assert err[0] < 1e-2 and err[2] < 2e-4 and err[2] < err[0]
+    # the axis is not a free surface: the innermost column is deep inside
+    g = half_disc(radius, radius / 20)
+    assert g.layer[np.argmin(np.hypot(*g.positions.T))] > 5
+
+
+def test_uniform_pressure_is_in_balance_inside_and_next_to_the_axis():
+    sim = ball(["implosion.ring_inner=0.0", "implosion.ring_outer=0.9999", "implosion.pressure=1e9"], 16.0)
+    sim.scheme.rhs(1e-12)
+    n = sim.ps.n
+    x, dmom = sim.ps.x.to_numpy()[:n], sim.ps.dmom.to_numpy()[:n]
+    m, h = sim.ps.m.to_numpy()[:n], float(sim.ps.h.to_numpy()[:n].max())
+    acc = np.linalg.norm(dmom, axis=1) / m / (1e9 / (7300.0 * h))  # in units of p / (rho h)
+    inside = np.linalg.norm(x, axis=1) < 25e-6 - 3.0 * h
+    assert (inside & (x[:, 0] < 2.0 * h)).sum() >= 5  # rings next to the axis are tested
+    assert acc[inside].max() < 1e-12
+    assert acc[~inside].max() > 0.5  # the free surface is pushed by the pressure
+
+
+def test_liquid_at_rest_and_in_uniform_motion_stays_so_next_to_the_axis():
+    sim = ball(["implosion.pressure=0.0", "perturb.velocity=[0.0, 0.0, 100.0]"], 8.0)
+    sim.advance_steps(1000)
+    u = sim.fields()["velocity"]
+    assert np.abs(u[:, 0]).max() < 1e-9 and np.abs(u[:, 2] - 100.0).max() < 1e-9
+    assert abs(u[:, 1]).max() == 0.0
+
+
+def test_mass_and_axial_momentum_are_conserved_to_round_off():
+    sim = ball(["perturb.velocity=[0.0, 0.0, 300.0]", "implosion.expansion_velocity=50.0"], 10.0)
+    f0 = sim.fields()
+    sim.advance_steps(60)
+    f1 = sim.fields()
+    assert abs(f1["mass"].sum() / f0["mass"].sum() - 1.0) < 1e-14
+    scale = float((f1["mass"] * np.linalg.norm(f1["velocity"], axis=1)).sum())
+    pz0, pz1 = f0["momentum_body"][:, 2].sum(), f1["momentum_body"][:, 2].sum()
+    assert abs(pz1 - pz0) < 1e-14 * scale
+    assert np.abs(f1["momentum_body"][:, :2]).max() == 0.0
+    assert np.abs(f1["velocity"][:, 0]).max() > 10.0  # the ring's pressure drove a real radial flow
+
+
+def test_small_axisymmetric_implosion_against_the_spherical_reference():
+    use_backend("cpu", "f64")
+    from laserdrop.app.validation.radial import implosion_row
+
+    r = implosion_row(3, 15.0, 24, 9e-9, [RZ])
+    # the 3D lattice ball at the same R/dx: 7.0% / 1.3% / 12.5% (docs/validation.md)
+    assert r["l1_p_before"] < 0.08 and r["l1_p_after"] < 0.02 and r["focus_time_rel_err"] < 0.1
+    assert r["particles"] == 2 * r["simulated"]  # the half-disc's upper quarter with the plane z = 0
+
+
+def test_revolved_rings_keep_volume_and_mass():
+    sim = ball([], 10.0)
+    f = sim.fields()
+    rev = revolve(f, sim.initial.spacing)
+    assert len(rev["x"]) > 5 * len(f["x"])
+    for k in ("volume", "mass"):
+        assert np.isclose(rev[k].sum(), f[k].sum(), rtol=1e-12)
+    r_rev = np.sort(np.hypot(rev["x"][:, 0], rev["x"][:, 1]))
+    assert r_rev.min() > 0 and abs(r_rev.max() - f["x"][:, 0].max()) < 1e-12
+
+
+@pytest.mark.parametrize("scene,over,text", [
+    ("implosion", ["dim=2", RZ], "dim=2"),
+    ("implosion", ["dim=3", RZ, "perturb.jitter=0.1"], "jitter"),
+    ("implosion", ["dim=3", RZ, "perturb.velocity=[1.0, 0.0, 0.0]"], "along z"),
+    ("shock_tube", ["dim=3", RZ], "dim"),
+])
+def test_set_ups_that_are_not_axisymmetric_are_refused(scene, over, text):
+    with pytest.raises(ConfigError) as exc:
+        scenes.resolve({"scene": scene}, over)
+    assert text in str(exc.value) and "\n" not in str(exc.value)

@@ -149,15 +149,15 @@ def convergence_report(sweep: Sweep, runs: list, out: Path, say) -> tuple[list[s
     table = markdown(rows, cols, {c: ".4g" for c in cols if c not in ("load",)})
     (out / "convergence.md").write_text(table, encoding="utf-8")
     files.append(out / "convergence.md")
-    lines += [table, "", "Differences against each load's finest run and the observed order between the two "
-              "coarsest differences:", ""]
+    lines += [table, "", "Relative differences against each load's finest run:", ""]
     diff_cols = ["load", "R/dx", *(f"{q}_diff" for q, *_ in QUANTITIES), "bulk_onset_z_um_diff"]
     diff_cols = [c for c in diff_cols if any(c in r for r in rows)]
     lines += [markdown(rows, diff_cols, {c: ".3g" for c in diff_cols if c != "load"}), ""]
     orders = [{"load": r["load"], **{q: r.get(f"{q}_order") for q, *_ in QUANTITIES}} for r in rows
               if any(f"{q}_order" in r for q, *_ in QUANTITIES)]
     if orders:
-        lines += [markdown(orders, list(orders[0]), {c: ".2f" for c in orders[0] if c != "load"}), ""]
+        lines += ["Observed order between the two coarsest differences, log(e_1 / e_2) / log(n_2 / n_1):", "",
+                  markdown(orders, list(orders[0]), {c: ".2f" for c in orders[0] if c != "load"}), ""]
     for title, series, logy, fname in (("relative difference to the finest run", errs, True, "errors"),
                                        ("value", vals, False, "values")):
         if not series:

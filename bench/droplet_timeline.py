@@ -4,7 +4,7 @@
 
 Rows at the paper's frames (0.2, 1, 3, 5, 7, 9, 11, 15, 24, 40, 50, 70 ns) where the run has them:
 p_max and the distance of its particle from the centre, the pressure at the centre (empty: no liquid
-there), the bulk cavitation, spall and hollow volumes.
+there; 0 below 0.1 MPa), the bulk cavitation, spall and hollow volumes.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def table(run: Path) -> str:
         rad = math.sqrt(sum(_f(r, f"p_max_{c}") ** 2 for c in "xyz")) * 1e6
         pc = _f(r, "p_center")
         cells = [f"{ns:g}", f"{_f(r, 'p_max') * 1e-9:.3g}", f"{rad:.0f}",
-                 "(empty)" if pc is None else f"{pc * 1e-9:.3g}"]
+                 "(empty)" if pc is None else "0" if abs(pc) < 1e5 else f"{pc * 1e-9:.3g}"]
         for k in ("bulk_cavitation_volume", "spall_volume", "hollow_volume"):
             v = _f(r, k)
             cells.append("" if v is None else f"{v * 1e18:.0f}")

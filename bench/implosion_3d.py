@@ -1,10 +1,10 @@
-"""The 3D implosion past the full validation's finest ball: does its error fall with resolution?
+"""The 3D implosion past the full validation's finest ball: does its error keep falling with resolution?
 
     python bench/implosion_3d.py [RESOLUTIONS] [THREADS] [OUT] [EARLIER_CSV]
-        (defaults: "29,41,58", 2, runs/implosion_3d; EARLIER_CSV: rows of an earlier run to add)
+        (defaults: "73,100", 2, runs/implosion_3d; EARLIER_CSV: rows of an earlier run to add)
 
-`laserdrop validate` (full) runs the spherical implosion at three resolutions; its 3D checks are
-resolution-limited (docs/validation.md).  This runs the same measure
+`laserdrop validate` (full) runs the spherical implosion at R/dx = 41, 58, 73 as octants (mirror
+planes x, y, z); its 3D checks are resolution-limited (docs/validation.md).  This runs the same measure
 (:func:`laserdrop.app.validation.radial.implosion_row`: 40 frames to 9 ns, the focus from 121
 centre-pressure samples) at the resolutions given, cpu, f64, writes
 ``implosion_3d.{csv,md}`` (with the earlier rows, if given) and prints the checks as validate judges
@@ -22,7 +22,7 @@ from laserdrop.io import tables
 
 
 def main() -> None:
-    res = [float(r) for r in (sys.argv[1] if len(sys.argv) > 1 else "29,41,58").split(",")]
+    res = [float(r) for r in (sys.argv[1] if len(sys.argv) > 1 else "73,100").split(",")]
     threads = int(sys.argv[2]) if len(sys.argv) > 2 else 2
     out = Path(sys.argv[3] if len(sys.argv) > 3 else "runs/implosion_3d")
     rows = []

@@ -11,15 +11,19 @@ from __future__ import annotations
 import numpy as np
 
 
-def totals(mass: np.ndarray, velocity: np.ndarray) -> dict[str, float | list[float]]:
+def totals(mass: np.ndarray, velocity: np.ndarray,
+           momentum: np.ndarray | None = None) -> dict[str, float | list[float]]:
     """Totals of a particle state: ``mass`` [kg], ``momentum`` (dim,) [kg m/s], ``kinetic_energy``
-    0.5 sum m |u|^2 [J], and ``momentum_scale`` sum m |u| [kg m/s] (to normalise momentum errors)."""
+    0.5 sum m |u|^2 [J], and ``momentum_scale`` sum m |u| [kg m/s] (to normalise momentum errors).
+    ``momentum`` (n, dim) [kg m/s]: the particles' momenta where they are not m u of the points, as
+    for rings, whose radial velocity carries no net momentum (``momentum_body`` of their fields)."""
     m = np.asarray(mass, dtype=np.float64)
     u = np.asarray(velocity, dtype=np.float64).reshape(m.shape[0], -1)
     speed2 = np.einsum("ij,ij->i", u, u)
+    mom = m @ u if momentum is None else np.asarray(momentum, dtype=np.float64).reshape(m.shape[0], -1).sum(axis=0)
     return {
         "mass": float(m.sum()),
-        "momentum": [float(v) for v in m @ u],
+        "momentum": [float(v) for v in mom],
         "kinetic_energy": float(0.5 * m @ speed2),
         "momentum_scale": float(m @ np.sqrt(speed2)),
     }

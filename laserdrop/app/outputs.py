@@ -111,7 +111,7 @@ class Timeline(Output):
         self.rows: list[dict[str, Any]] = []
 
     def frame(self, run, index, t, fields):
-        tot = totals(fields["mass"], fields["velocity"])
+        tot = totals(fields["mass"], fields["velocity"], fields.get("momentum_body"))
         row = {"time": t, **run.sim.scene.measure(index, t, fields), "mass": tot["mass"]}
         row.update({f"momentum_{'xyz'[k]}": v for k, v in enumerate(tot["momentum"])})
         row["kinetic_energy"] = tot["kinetic_energy"]

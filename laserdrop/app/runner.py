@@ -217,7 +217,7 @@ class Run:
     def _loop(self) -> None:
         if self.next_index == 0:
             f = self.sim.fields()
-            self.tot0 = totals(f["mass"], f["velocity"])
+            self.tot0 = totals(f["mass"], f["velocity"], f.get("momentum_body"))
             self._frame(0)
             self._check_stop()
         for k in range(self.next_index, len(self.times) + 1):
@@ -275,7 +275,7 @@ class Run:
     def _finish(self) -> dict[str, Any]:
         sim, b = self.sim, backend.current()
         end = sim.fields()
-        tot1 = totals(end["mass"], end["velocity"])
+        tot1 = totals(end["mass"], end["velocity"], end.get("momentum_body"))
         d = drift(self.tot0, tot1)
         summary: dict[str, Any] = {
             "scene": self.cfg["scene"], "title": self.cfg.get("title", ""), "laserdrop": __version__,

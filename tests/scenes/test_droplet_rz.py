@@ -75,3 +75,17 @@ def test_axisymmetric_droplet_runs_and_conserves_mass():
     row = sim.scene.measure(1, sim.t, f)
     assert row["p_center"] is not None and row["v_laser_mean"] > 100.0
     assert row["bulk_cavitation_volume"] is not None
+
+
+def test_the_runs_momentum_drift_is_that_of_the_rings_axial_momentum(tmp_path):
+    """summary.json's momentum is the rings' 3D momentum (0, 0, sum m u_z): round-off, although the
+    radial velocities' sum m u_r changes with the hoop force."""
+    from laserdrop.app.runner import run
+
+    use_backend("cpu", "f64")
+    cfg = scenes.resolve({"scene": "droplet"}, [RZ, "droplet.preset='custom'", "droplet.resolution=10.0",
+                                                "time.end=2e-9", "output.frames=2", "output.render=false",
+                                                "output.vtu=false", "output.background=false"])
+    summary = run(cfg, tmp_path / "run", quiet=True)
+    assert summary["momentum_drift_rel"] < 1e-13
+    assert summary["end"]["momentum"][:2] == [0.0, 0.0] and summary["end"]["momentum_scale"] > 0.0

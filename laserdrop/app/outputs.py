@@ -28,7 +28,7 @@ from ..analysis.probes import line_probe, ring_probe
 from ..io import tables
 from ..io.atomic import atomic_copy
 from ..io.vtk import point_data, write_pvd, write_vtu
-from ..scenes.axisymmetric import view_fields
+from ..scenes.axisymmetric import revolve, view_fields
 from .progress import Progress
 
 
@@ -70,29 +70,37 @@ class Output:
 
 
 class VtuFrames(Output):
-    """``particles_NNNN.vtu`` per frame and the ``particles.pvd`` index."""
+    """``particles_NNNN.vtu`` per frame and the ``particles.pvd`` index; with ``revolved`` the rings of an
+    axisymmetric run revolved about z (:func:`~laserdrop.scenes.axisymmetric.revolve`) as
+    ``revolved_NNNN.vtu`` and ``revolved.pvd``."""
 
-    name = "vtu"
-
-    def __init__(self):
+    def __init__(self, revolved: bool = False):
+        self.revolved = revolved
+        self.name = "revolved" if revolved else "vtu"
+        self.prefix = "revolved" if revolved else "particles"
         self.entries: list[tuple[float, str]] = []
 
     def start(self, run):
         if self.entries:  # resumed: the index as the checkpoint knew it
-            write_pvd(run.dir / "particles.pvd", self.entries)
+            write_pvd(run.dir / f"{self.prefix}.pvd", self.entries)
 
     def frame(self, run, index, t, fields):
-        name = f"particles_{index:04d}.vtu"
-        data = point_data(fields, run.sim.initial.extra)
-        x, planes = fields["x"], run.cfg.get("domain", {}).get("symmetry", [])
+        name = f"{self.prefix}_{index:04d}.vtu"
+        tags = run.sim.initial.extra
         extra = None
-        if planes and not run.cfg["output"]["mirror"]:  # the kept part only: the first of the images
+        if self.revolved:
+            both = revolve({**fields, **{f"tag:{k}": v for k, v in tags.items()}}, run.sim.initial.spacing)
+            fields = {k: v for k, v in both.items() if not k.startswith("tag:")}
+            tags = {k[4:]: v for k, v in both.items() if k.startswith("tag:")}
+        data = point_data(fields, tags)
+        x, planes = fields["x"], run.cfg.get("domain", {}).get("symmetry", [])
+        if planes and not run.cfg["output"]["mirror"] and not self.revolved:  # the kept part: the first image
             k = x.shape[0] >> len(planes)
             x, data = x[:k], {key: v[:k] for key, v in data.items()}
             extra = {"MirrorPlanes": np.array(["xyz".index(a) for a in planes], dtype=np.int32)}
         write_vtu(run.dir / name, x, data, field_data=extra)
         self.entries.append((t, name))
-        write_pvd(run.dir / "particles.pvd", self.entries)
+        write_pvd(run.dir / f"{self.prefix}.pvd", self.entries)
 
     def state(self):
         return {"entries": [[float(t), str(n)] for t, n in self.entries]}
@@ -294,6 +302,8 @@ def frame_outputs(cfg: dict[str, Any]) -> list[Output]:
     out: list[Output] = []
     if cfg["output"]["vtu"]:
         out.append(VtuFrames())
+        if cfg["output"].get("revolved", False):
+            out.append(VtuFrames(revolved=True))
     render = cfg["output"]["render"]
     out += [Timeline(), Probe(render)]
     if render:

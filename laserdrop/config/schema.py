@@ -143,6 +143,9 @@ SCHEMA: dict[str, Any] = {
         "times": Key([], list, "output times [s] (strictly increasing); empty: use frames", item_type=F,
                      extra=_sorted_times),
         "vtu": Key(True, bool, "write particles_NNNN.vtu per frame"),
+        "revolved": Key(False, bool, "with domain.geometry = axisymmetric and output.vtu: also write "
+                        "revolved_NNNN.vtu / revolved.pvd, the rings revolved about z into 3D particles (each ring "
+                        "into round(2 pi r / spacing) pieces sharing its volume and mass)"),
         "render": Key(True, bool, "write images per frame (slice/profile/3D view)"),
         "mirror": Key(True, bool, "with domain.symmetry: frames, measures and images of the whole body (the kept "
                       "part mirrored); false: the VTU frames hold the kept part only (the planes in their field "
@@ -175,6 +178,9 @@ def check_common(cfg: dict[str, Any]) -> None:
     sym = cfg["domain"]["symmetry"]
     if cfg["domain"]["geometry"] == "axisymmetric":
         _check_axisymmetric(cfg)
+    elif cfg["output"]["revolved"]:
+        raise ConfigError("output.revolved=true is not allowed with domain.geometry='cartesian'; it revolves the "
+                          "rings of an axisymmetric run (domain.geometry = \"axisymmetric\")")
     if not sym:
         return
     axes = "xyz"[: cfg["dim"]]

@@ -89,3 +89,29 @@ def test_the_runs_momentum_drift_is_that_of_the_rings_axial_momentum(tmp_path):
     summary = run(cfg, tmp_path / "run", quiet=True)
     assert summary["momentum_drift_rel"] < 1e-13
     assert summary["end"]["momentum"][:2] == [0.0, 0.0] and summary["end"]["momentum_scale"] > 0.0
+
+
+def test_revolved_frames_hold_the_body_of_revolution(tmp_path):
+    """output.revolved: revolved_NNNN.vtu holds the rings as 3D particles, with the rings' mass and
+    their laser tag; refused for a cartesian run."""
+    import pytest
+
+    from laserdrop.app.runner import run
+    from laserdrop.errors import ConfigError
+    from laserdrop.io.vtk import frame_fields
+
+    use_backend("cpu", "f64")
+    cfg = scenes.resolve({"scene": "droplet"}, [RZ, "droplet.preset='custom'", "droplet.resolution=8.0",
+                                                "time.end=1e-10", "output.frames=1", "output.render=false",
+                                                "output.revolved=true", "output.background=false"])
+    run(cfg, tmp_path / "run", quiet=True)
+    rings = frame_fields(tmp_path / "run" / "particles_0001.vtu", 3)
+    body = frame_fields(tmp_path / "run" / "revolved_0001.vtu", 3)
+    assert (tmp_path / "run" / "revolved.pvd").exists()
+    assert len(body["mass"]) > 5 * len(rings["mass"])
+    assert abs(body["mass"].sum() / rings["mass"].sum() - 1.0) < 1e-12
+    r = np.hypot(body["x"][:, 0], body["x"][:, 1])
+    assert r.max() <= rings["x"][:, 0].max() * (1 + 1e-12) and np.abs(body["x"][:, 1]).max() > 0.5 * r.max()
+    assert body["laser"].sum() > 0 and "laser" in rings
+    with pytest.raises(ConfigError, match="output.revolved"):
+        scenes.resolve({"scene": "droplet"}, ["output.revolved=true"])

@@ -43,9 +43,8 @@ def arch(request) -> str:
     return request.param
 
 
-# The long tests of tests/sph and tests/scenes, by node-id prefix: marked slow here, so that the daily
-# tier (pytest -m "not slow") leaves them out like the ones marked @pytest.mark.slow in their own
-# files; CI runs them all.
+# Long tests by node-id prefix: marked slow here, so that the daily tier (pytest -m "not slow") leaves
+# them out like the ones marked @pytest.mark.slow in their own files; CI runs them all.
 SLOW = (
     "tests/sph/test_scheme.py::test_pair_flux_is_antisymmetric_bitwise[",  # all but one case (below)
     "tests/sph/test_scheme.py::test_coincident_particles_give_finite_rates",
@@ -75,6 +74,13 @@ SLOW = (
     "tests/sph/test_mirror.py::test_symmetric_run_outputs_show_the_whole_body",
     "tests/sph/test_mirror.py::test_implosion_quadrant_and_octant_equal_full",
     "tests/sph/test_mirror.py::test_ghost_slots_grow_and_the_step_is_redone",
+    "tests/scenes/test_droplet_rz.py::test_axisymmetric_droplet_runs_and_conserves_mass",
+    "tests/scenes/test_droplet_rz.py::test_a_ring_run_writes_revolved_frames_and_its_axial_momentum",
+    "tests/analysis/test_hollow.py::test_emptied_into_a_shell_with_stray_particles",
+    "tests/analysis/test_hollow.py::test_pinhole_in_the_shell",
+    "tests/app/test_bench.py::test_a_failed_case_is_a_row_and_the_bench_goes_on",
+    "tests/app/test_cli.py::test_run_writes_run_log_with_warnings_and_never_overwrites",
+    "tests/app/test_scene_files.py::test_every_scene_file_runs_from_the_command_line[droplet.toml]",
 )
 FAST_CASE = "[adaptive-muscl-cpu]"  # the one pair-flux case the daily tier keeps
 

@@ -77,23 +77,10 @@ def test_axisymmetric_droplet_runs_and_conserves_mass():
     assert row["bulk_cavitation_volume"] is not None
 
 
-def test_the_runs_momentum_drift_is_that_of_the_rings_axial_momentum(tmp_path):
-    """summary.json's momentum is the rings' 3D momentum (0, 0, sum m u_z): round-off, although the
-    radial velocities' sum m u_r changes with the hoop force."""
-    from laserdrop.app.runner import run
-
-    use_backend("cpu", "f64")
-    cfg = scenes.resolve({"scene": "droplet"}, [RZ, "droplet.preset='custom'", "droplet.resolution=10.0",
-                                                "time.end=2e-9", "output.frames=2", "output.render=false",
-                                                "output.vtu=false", "output.background=false"])
-    summary = run(cfg, tmp_path / "run", quiet=True)
-    assert summary["momentum_drift_rel"] < 1e-13
-    assert summary["end"]["momentum"][:2] == [0.0, 0.0] and summary["end"]["momentum_scale"] > 0.0
-
-
-def test_revolved_frames_hold_the_body_of_revolution(tmp_path):
+def test_a_ring_run_writes_revolved_frames_and_its_axial_momentum(tmp_path):
     """output.revolved: revolved_NNNN.vtu holds the rings as 3D particles, with the rings' mass and
-    their laser tag; refused for a cartesian run."""
+    their laser tag (refused for a cartesian run); summary.json's momentum is the rings' 3D momentum
+    (0, 0, sum m u_z), conserved to round-off, although sum m u_r changes with the hoop force."""
     import pytest
 
     from laserdrop.app.runner import run
@@ -102,9 +89,11 @@ def test_revolved_frames_hold_the_body_of_revolution(tmp_path):
 
     use_backend("cpu", "f64")
     cfg = scenes.resolve({"scene": "droplet"}, [RZ, "droplet.preset='custom'", "droplet.resolution=8.0",
-                                                "time.end=1e-10", "output.frames=1", "output.render=false",
+                                                "time.end=2e-9", "output.frames=1", "output.render=false",
                                                 "output.revolved=true", "output.background=false"])
-    run(cfg, tmp_path / "run", quiet=True)
+    summary = run(cfg, tmp_path / "run", quiet=True)
+    assert summary["momentum_drift_rel"] < 1e-13
+    assert summary["end"]["momentum"][:2] == [0.0, 0.0] and summary["end"]["momentum_scale"] > 0.0
     rings = frame_fields(tmp_path / "run" / "particles_0001.vtu", 3)
     body = frame_fields(tmp_path / "run" / "revolved_0001.vtu", 3)
     assert (tmp_path / "run" / "revolved.pvd").exists()

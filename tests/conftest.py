@@ -81,6 +81,12 @@ SLOW = (
     "tests/app/test_bench.py::test_a_failed_case_is_a_row_and_the_bench_goes_on",
     "tests/app/test_cli.py::test_run_writes_run_log_with_warnings_and_never_overwrites",
     "tests/app/test_scene_files.py::test_every_scene_file_runs_from_the_command_line[droplet.toml]",
+    "tests/app/test_scene_files.py::test_every_scene_file_runs_from_the_command_line[implosion.toml]",
+    "tests/sph/test_mirror.py::test_half_two_rarefaction_tube_equals_full",
+    "tests/sph/test_axisymmetric.py::test_liquid_at_rest_and_in_uniform_motion_stays_so_next_to_the_axis",
+    "tests/sph/test_axisymmetric.py::test_mass_and_axial_momentum_are_conserved_to_round_off",
+    "tests/scenes/test_shock_tube.py::test_two_rarefactions_without_and_with_cavitation",
+    "tests/sph/test_neighbors.py::test_layouts_give_identical_lists",
 )
 FAST_CASE = "[adaptive-muscl-cpu]"  # the one pair-flux case the daily tier keeps
 

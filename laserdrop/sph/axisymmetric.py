@@ -29,10 +29,16 @@ surface and on a fragment (the same blend as the volume rate's normalisation by 
 :meth:`~laserdrop.sph.transport.Transport.inside`) phi goes to 1: there the exact hoop stretch u_r / r
 of the ring's volume must be paid by the exact hoop force's work, 2 pi A_i p u_r (a ring flying
 outward at the cut-off pressure with a moment-scaled force gained elastic energy from nothing, and a
-moment-scaled stretch shrank the rings' areas and smoothing lengths).  The flow part of dV/dt is the 3D divergence
-(the 2D one plus u_r / r) of the half-step velocity; the shifting part has the form of the shifting
-velocity's mass flux (as in :mod:`laserdrop.sph.transport`), so that shifting a uniform liquid moves
-mass and volume alike.  The MUSCL-Hancock predictor uses the same 3D divergence.
+moment-scaled stretch shrank the rings' areas and smoothing lengths).  Not within a support of the axis
+(:func:`near_axis`: phi = a_rr there, blended back over the next support): a free surface there is
+normal to the axis (the poles, a sheet across the axis), the pressure flux sees the truncated kernel's
+a_rr, and the exact source leaves p (1 - a_rr) / r unbalanced, growing as 1 / r: the innermost ring
+at the pole of a ball in uniform tension is pulled onto the axis with 0.43 of its axial
+acceleration (``tests/sph/test_axisymmetric.py``), and liquid held at -1 GPa collapses there to TPa.
+The hoop work's mismatch p u_r (1 - a_rr) is small there, since u_r vanishes on the axis.
+The flow part of dV/dt is the 3D divergence (the 2D one plus u_r / r) of the half-step velocity; the
+shifting part has the form of the shifting velocity's mass flux (as in :mod:`laserdrop.sph.transport`),
+so that shifting a uniform liquid moves mass and volume alike.  The MUSCL-Hancock predictor uses the same 3D divergence.
 
 The axis: the particles within a support of r = 0 get mirror ghosts at -r
 (:mod:`laserdrop.sph.mirror`, plane x = 0 of the (r, z) plane), which complete the kernel there.
@@ -75,3 +81,10 @@ def ring_weights(x_i, x_j):
 def area(w, x):
     """Meridional area [m^2] of a ring of volume ``w`` [m^3] at position ``x`` (x[0] = r)."""
     return w / (TWO_PI * ti.max(ti.abs(x[0]), R_AXIS))
+
+
+@ti.func
+def near_axis(r, h):
+    """1 within a support (2h, ``h`` [m]) of the axis, 0 beyond two supports, linear between: the weight
+    of the kernel moment in the hoop source there (module docstring)."""
+    return ti.min(ti.max(2.0 - 0.5 * ti.abs(r) / h, 0.0), 1.0)

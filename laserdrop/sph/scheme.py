@@ -246,10 +246,11 @@ class SPHALE:
             if ti.static(self.axisym):
                 r_i = ti.max(x_i[0], rz.R_AXIS)
                 g = ps.w[i] / r_i  # 2 pi A_i
-                # the hoop source 2 pi A_i p_i: with the kernel's own moment inside the liquid (where the
-                # pressure flux carries it), exact at a free surface or a fragment (where the ring's exact
-                # hoop stretch u_r / r would otherwise change its energy with no work done)
-                f = self.transport.inside(lam)
+                # the hoop source 2 pi A_i p_i: with the kernel's own moment inside the liquid and next to
+                # the axis (where the pressure flux carries it), exact at a free surface or a fragment away
+                # from the axis (where the ring's exact hoop stretch u_r / r would otherwise change its
+                # energy with no work done)
+                f = ti.max(self.transport.inside(lam), rz.near_axis(x_i[0], h_i))
                 acc_mom[0] += p_i * ((1.0 - f) + f * acc_rr)
                 ps.dw[i] = ps.w[i] * (self.transport.volume_rate(acc_w, acc_s / r_i, lam) + u_i[0] / r_i)
                 ps.dm[i] = g * acc_m

@@ -47,6 +47,30 @@ def test_uniform_pressure_is_in_balance_inside_and_next_to_the_axis():
     assert acc[~inside].max() > 0.5  # the free surface is pushed by the pressure
 
 
+def test_uniform_tension_does_not_pull_the_poles_onto_the_axis():
+    """A ball in uniform tension (-1 GPa): at the poles the free surface is normal to the axis, so the
+    rings there are pulled along z, not towards the axis (the 3D lattice ball: a_r = 0 there).  With the
+    exact hoop source of a free surface next to the axis the innermost ring was pulled inward with 0.43 of
+    its axial acceleration, and a ring of strongly held liquid collapsed onto the axis."""
+    sim = ball(["implosion.pressure=0.0", "eos.p_cut=-1.9e9"], 16.0)
+    ps, n = sim.ps, sim.ps.n
+    m = ps.m.to_numpy()
+    m[:n] *= float(sim.eos.density(-1e9)) / sim.eos.rho0
+    ps.m.from_numpy(m)
+    sim.scheme.primitives()
+    sim.scheme.rhs(1e-12)
+    x, acc = ps.x.to_numpy()[:n], ps.dmom.to_numpy()[:n] / ps.m.to_numpy()[:n, None]
+    h = float(ps.h.to_numpy()[:n].max())
+    assert np.allclose(ps.p.to_numpy()[:n], -1e9, rtol=1e-12)
+    poles = (x[:, 0] < 2.0 * h) & (np.abs(x[:, 1]) > 25e-6 - 0.5 * h)  # the outermost rings at the poles
+    assert poles.sum() >= 4
+    a_r, a_z = np.abs(acc[poles, 0]), np.abs(acc[poles, 1])
+    assert a_z.min() > 0.3e9 / (7300.0 * h)  # the surface is pulled inward along z, as it should be
+    assert (a_r < 0.1 * a_z).all()  # the 3D lattice ball: up to 0.047 at r = 2h (the tilt of the surface)
+    inner = x[poles, 0] < h
+    assert inner.any() and (a_r[inner] < 1e-9 * a_z[inner]).all()
+
+
 def test_liquid_at_rest_and_in_uniform_motion_stays_so_next_to_the_axis():
     sim = ball(["implosion.pressure=0.0", "perturb.velocity=[0.0, 0.0, 100.0]"], 8.0)
     sim.advance_steps(1000)

@@ -25,23 +25,36 @@ sum_j A_j (x_j - x_i)_r (grad_i W_ij)_r (1 for an exact kernel; a lattice with h
 sum_j A_j r_ij grad_i W_ij = r_i sum_j A_j grad_i W_ij + (1/2) sum_j A_j (x_j - x_i) grad_i W_ij has the
 radial part a_rr,i / 2 where the first sum vanishes (inside a lattice; the mirror ghosts complete it
 next to the axis), and the pressure flux -2 pi 2 A_i p a_rr / 2 and the source cancel.  At a free
-surface and on a fragment (the same blend as the volume rate's normalisation by lam,
+surface (the same blend as the volume rate's normalisation by lam,
 :meth:`~laserdrop.sph.transport.Transport.inside`) phi goes to 1: there the exact hoop stretch u_r / r
 of the ring's volume must be paid by the exact hoop force's work, 2 pi A_i p u_r (a ring flying
-outward at the cut-off pressure with a moment-scaled force gained elastic energy from nothing, and a
-moment-scaled stretch shrank the rings' areas and smoothing lengths).  Not within a support of the axis
+outward at the cut-off pressure with a moment-scaled force gains elastic energy from nothing, and a
+moment-scaled stretch shrinks the rings' areas and smoothing lengths).  Not within a support of the axis
 (:func:`near_axis`: phi = a_rr there, blended back over the next support): a free surface there is
-normal to the axis (the poles, a sheet across the axis), the pressure flux sees the truncated kernel's
-a_rr, and the exact source leaves p (1 - a_rr) / r unbalanced, growing as 1 / r: the innermost ring
-at the pole of a ball in uniform tension is pulled onto the axis with 0.43 of its axial
-acceleration (``tests/sph/test_axisymmetric.py``), and liquid held at -1 GPa collapses there to TPa.
-The hoop work's mismatch p u_r (1 - a_rr) is small there, since u_r vanishes on the axis.
+normal to the axis (the poles, a sheet across it), the pressure flux sees the truncated kernel's a_rr,
+and the exact source leaves p (1 - a_rr) / r unbalanced, growing as 1 / r: the innermost ring at the
+pole of a ball in uniform tension is pulled onto the axis with 0.43 of its axial acceleration
+(``tests/sph/test_axisymmetric.py``).  The hoop work's mismatch p u_r (1 - a_rr) is small there, since
+u_r vanishes on the axis.
+
+A fragment (a ring with almost no neighbours, kernel moment lam below :data:`FRAGMENT`) is a torus
+whose cross-section the kernel does not resolve: a liquid torus flying outward thins (its volume
+kept, its cross-section shrinking as 1 / r) and one flying inward thickens, by an internal flow that a
+single particle cannot have.  With the exact stretch u_r / r instead its density follows r: a torn
+ring flying inward stays at the cut-off, its hoop tension accelerating it onto the axis (8 km/s in a
+droplet held at -1.9 GPa, then TPa on the axis).  So a fragment has neither hoop stretch nor hoop
+source (:func:`fragment`, blended to resolved liquid by lam): its volume is kept, and it changes no
+energy; it meets the axis through the pair with its own image (below), like a planar particle.
+
 The flow part of dV/dt is the 3D divergence (the 2D one plus u_r / r) of the half-step velocity; the
 shifting part has the form of the shifting velocity's mass flux (as in :mod:`laserdrop.sph.transport`),
-so that shifting a uniform liquid moves mass and volume alike.  The MUSCL-Hancock predictor uses the same 3D divergence.
+so that shifting a uniform liquid moves mass and volume alike.  The MUSCL-Hancock predictor uses the
+same 3D divergence.
 
 The axis: the particles within a support of r = 0 get mirror ghosts at -r
-(:mod:`laserdrop.sph.mirror`, plane x = 0 of the (r, z) plane), which complete the kernel there.
+(:mod:`laserdrop.sph.mirror`, plane x = 0 of the (r, z) plane), which complete the kernel there.  A
+ring that crosses the axis in a step is its own image coming back: it is reflected (r and u_r change
+sign; :mod:`laserdrop.sph.integrator`), which keeps mass, axial momentum and energy.
 A pair (i, ghost of j) is ring i meeting ring j on the far side of the axis; its face lies at
 radius |r_i - r_j| / 2 from the axis in the signed coordinate (x_i + x_j) / 2 = (r_i - r_j) / 2.
 Two weights are used for such pairs (they agree, (r_i + r_j) / 2, for two real particles):
@@ -52,7 +65,13 @@ Two weights are used for such pairs (they agree, (r_i + r_j) / 2, for two real p
   round-off;
 * the *signed* weight (x_i + x_j) / 2 for the radial momentum: this keeps the kernel identity
   above (the mirrored set is linear in the signed coordinate), so the radial pressure balance holds
-  next to the axis as it does elsewhere; radial momentum is not a conserved quantity.
+  next to the axis as it does elsewhere; radial momentum is not a conserved quantity.  The one
+  exception is the pair of a ring and its own image (the two sides of one torus meeting on the
+  axis): its signed weight is zero, yet the pair's 2D divergence compresses the ring as it moves
+  onto the axis, so its face pressure would do no work for that compression (a fragment next to the
+  axis was compressed to TPa, gaining energy).  That pair takes the symmetric weight r_i, and its
+  part of the kernel moment, 2 r_i A_i |W'(2 r_i)|, is left out of the hoop source's a_rr, which
+  keeps the uniform-pressure balance exact.
 
 Where it is first order: the ring weights r_ij and the hoop term are exact for the ring volumes,
 but a kernel two smoothing lengths wide spans radii from r - 2h to r + 2h, and near the axis
@@ -83,8 +102,18 @@ def area(w, x):
     return w / (TWO_PI * ti.max(ti.abs(x[0]), R_AXIS))
 
 
+FRAGMENT = (0.2, 0.4)  # kernel moment lam below [0]: a fragment, above [1]: resolved liquid, linear between
+
+
 @ti.func
 def near_axis(r, h):
     """1 within a support (2h, ``h`` [m]) of the axis, 0 beyond two supports, linear between: the weight
     of the kernel moment in the hoop source there (module docstring)."""
     return ti.min(ti.max(2.0 - 0.5 * ti.abs(r) / h, 0.0), 1.0)
+
+
+@ti.func
+def fragment(lam):
+    """1 for a fragment (kernel moment ``lam`` below FRAGMENT[0]), 0 for resolved liquid (from FRAGMENT[1]),
+    linear between: the share of a ring without hoop stretch and hoop source (module docstring)."""
+    return ti.min(ti.max((FRAGMENT[1] - lam) / (FRAGMENT[1] - FRAGMENT[0]), 0.0), 1.0)

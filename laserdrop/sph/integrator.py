@@ -95,6 +95,11 @@ class Integrator:
             if ti.static(self.clip):
                 self.transport.clip_void_wall(i)
             ps.mom[i] += dt * ps.dmom[i]
+            if ti.static(ps.axisymmetric):
+                if ps.x[i][0] < 0.0:  # a ring that crosses the axis is its own image coming back: reflected
+                    ps.x[i][0] = -ps.x[i][0]
+                    ps.mom[i][0] = -ps.mom[i][0]
+                    ps.u0[i][0] = -ps.u0[i][0]
             ps.slip[i] = (ps.u0[i] - ps.mom[i] / ps.m[i]).norm()  # before derive() resets u0
             if ti.static(self.adapt_h):
                 vol = ps.w[i]

@@ -124,8 +124,8 @@ class SPHALE:
                 ps.grad_u[i] = g_u
                 rho = ps.rho[i]
                 div = g_u.trace()
-                if ti.static(self.axisym):
-                    div += ps.u[i][0] / ti.max(xi[0], rz.R_AXIS)  # the 3D divergence of a ring
+                if ti.static(self.axisym):  # the 3D divergence of a ring (not of a fragment: the flux pass)
+                    div += (1.0 - rz.fragment(a.trace() / self.dim)) * ps.u[i][0] / ti.max(xi[0], rz.R_AXIS)
                 rho_half = ti.max(rho - 0.5 * dt * rho * div, 0.5 * rho)
                 ps.rho_half[i] = rho_half
                 ps.p_half[i] = self.eos.pressure(rho_half)
@@ -228,12 +228,14 @@ class SPHALE:
                     r_sym, r_sgn = rz.ring_weights(x_i, x_j)
                     acc_m += -2.0 * coef * sgn * mf * r_sym
                     fm = -2.0 * coef * sgn * flux_mom
-                    fm[0] *= r_sgn
+                    own = j >= ps.n and x_j[0] == -x_i[0] and x_j[1] == x_i[1]  # i's own image across the axis
+                    fm[0] *= r_sym if own else r_sgn
                     fm[1] *= r_sym
                     acc_mom += fm
                     if ti.static(self.shifting):
                         acc_s += coef * sgn * (ps.du[j] + ps.du[i]).dot(e) * r_sym
-                    acc_rr += coef * r * e[0] * e[0]
+                    if not own:
+                        acc_rr += coef * r * e[0] * e[0]
                 else:
                     acc_m += -2.0 * coef * sgn * mf
                     acc_mom += -2.0 * coef * sgn * flux_mom
@@ -247,12 +249,13 @@ class SPHALE:
                 r_i = ti.max(x_i[0], rz.R_AXIS)
                 g = ps.w[i] / r_i  # 2 pi A_i
                 # the hoop source 2 pi A_i p_i: with the kernel's own moment inside the liquid and next to
-                # the axis (where the pressure flux carries it), exact at a free surface or a fragment away
-                # from the axis (where the ring's exact hoop stretch u_r / r would otherwise change its
-                # energy with no work done)
+                # the axis (where the pressure flux carries it), exact at a free surface away from the axis
+                # (where the ring's exact hoop stretch u_r / r would otherwise change its energy with no work
+                # done); neither the source nor the stretch on a fragment (an unresolved torus keeps its volume)
                 f = ti.max(self.transport.inside(lam), rz.near_axis(x_i[0], h_i))
-                acc_mom[0] += p_i * ((1.0 - f) + f * acc_rr)
-                ps.dw[i] = ps.w[i] * (self.transport.volume_rate(acc_w, acc_s / r_i, lam) + u_i[0] / r_i)
+                q = 1.0 - rz.fragment(lam)
+                acc_mom[0] += q * p_i * ((1.0 - f) + f * acc_rr)
+                ps.dw[i] = ps.w[i] * (self.transport.volume_rate(acc_w, acc_s / r_i, lam) + q * u_i[0] / r_i)
                 ps.dm[i] = g * acc_m
                 ps.dmom[i] = g * acc_mom
             else:

@@ -71,6 +71,38 @@ def test_uniform_tension_does_not_pull_the_poles_onto_the_axis():
     assert inner.any() and (a_r[inner] < 1e-9 * a_z[inner]).all()
 
 
+def test_a_fragment_keeps_its_volume_and_speed_and_merges_with_its_image_on_the_axis():
+    """An isolated torn ring (a fragment) flying onto the axis: no hoop stretch (its volume is kept: an
+    unresolved torus thickens instead) and no hoop force (its speed is kept) while it is alone; next to
+    the axis it meets its own image and the two come to rest there as one drop, never at r < 0 and with
+    no collapse.  With the exact stretch and source the torn ring's hoop tension pulls it onto the
+    axis, where it is compressed to TPa."""
+    sim = ball(["implosion.pressure=0.0", "eos.p_cut=-1.9e9"], 8.0)
+    ps, n = sim.ps, sim.ps.n
+    h = float(ps.h.to_numpy()[:n].max())
+    k = n - 1
+    x, mom, m, w = ps.x.to_numpy(), ps.mom.to_numpy(), ps.m.to_numpy(), ps.w.to_numpy()
+    w[k] *= 1.5 * h / x[k, 0]  # the same meridional area at the new radius
+    x[k] = (1.5 * h, 25e-6 + 6.0 * h)  # above the ball, beyond every support
+    m[k] = 0.9 * float(sim.eos.cut_off_density()) * w[k]  # torn: below the cut-off density
+    mom[k] = m[k] * np.array([-200.0, 0.0])
+    for f, a in ((ps.x, x), (ps.w, w), (ps.m, m), (ps.mom, mom)):
+        f.from_numpy(a)
+    sim.scheme.primitives()
+    sim.energy0 = math.inf  # the watchdog's lowest energy: from the moving fragment's first step on
+    track = []  # r, u_r, w, p of the fragment
+    for _ in range(300):
+        sim.advance_steps(1)
+        track.append((ps.x.to_numpy()[k, 0], ps.mom.to_numpy()[k, 0] / ps.m.to_numpy()[k], ps.w.to_numpy()[k],
+                      ps.p.to_numpy()[k]))
+    r, u_r, vol, p = np.array(track).T
+    alone = r > 1.25 * h  # its own image beyond the support
+    assert alone.sum() >= 5
+    assert np.abs(vol[alone] / w[k] - 1.0).max() < 1e-12 and np.abs(u_r[alone] + 200.0).max() < 1e-9
+    assert r.min() >= 0.0 and r[-1] < h and abs(u_r[-1]) < 1.0  # at rest on the axis with its image
+    assert np.abs(p).max() < 1e10  # the two halves meet at about 200 m/s: GPa, not the TPa of a collapse
+
+
 def test_liquid_at_rest_and_in_uniform_motion_stays_so_next_to_the_axis():
     sim = ball(["implosion.pressure=0.0", "perturb.velocity=[0.0, 0.0, 100.0]"], 8.0)
     sim.advance_steps(1000)

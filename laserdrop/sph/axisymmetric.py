@@ -69,7 +69,7 @@ Two weights are used for such pairs (they agree, (r_i + r_j) / 2, for two real p
   exception is the pair of a ring and its own image (the two sides of one torus meeting on the
   axis): its signed weight is zero, yet the pair's 2D divergence compresses the ring as it moves
   onto the axis, so its face pressure would do no work for that compression (a fragment next to the
-  axis was compressed to TPa, gaining energy).  That pair takes the symmetric weight r_i, and its
+  axis is then compressed to TPa with energy from nothing).  That pair takes the symmetric weight r_i, and its
   part of the kernel moment, 2 r_i A_i |W'(2 r_i)|, is left out of the hoop source's a_rr, which
   keeps the uniform-pressure balance exact.
 

@@ -102,6 +102,18 @@ def _wave(eos, p, rho_k, p_k, c_k):
 
 @ti.func
 def newton(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
+    # A liquid side is (p, u): its density and sound speed are taken as the Tait ones of its pressure.
+    # The scheme's reconstructed density is linearised about the particle (not the Tait density of the
+    # reconstructed pressure), and in a weak wave that difference dominates rho_s - rho_K, the divisor
+    # of the shock speed below (wave speeds off by km/s, the interface then sampling the wrong side).
+    # A cavitated side (as in ``adaptive``) keeps its dilute density and sound speed.
+    rho_fl, c_fl = ti.static(_floor_state(eos))
+    if c_l >= ti.static(CAVITATED_C * c_fl):
+        rho_l = eos.density(p_l)
+        c_l = eos.sound_speed(rho_l)
+    if c_r >= ti.static(CAVITATED_C * c_fl):
+        rho_r = eos.density(p_r)
+        c_r = eos.sound_speed(rho_r)
     # initial guess: acoustic star pressure, kept above the vacuum limit
     z_l = rho_l * c_l
     z_r = rho_r * c_r

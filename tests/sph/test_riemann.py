@@ -107,6 +107,35 @@ def test_properties(name, arch):
         assert p_pull == pytest.approx(eos.p_cut, rel=1e-6)
 
 
+@pytest.mark.parametrize("name", ["exact", "adaptive", "acoustic"])
+def test_weak_jumps_with_the_schemes_linearised_density(name):
+    """The scheme passes a reconstructed pressure with a density linearised about the particle, not
+    the Tait density of that pressure.  In a weak jump (acoustic waves) that difference, 1e-8 of rho
+    here, is the size of rho* - rho_K, so a shock speed from mass conservation on the passed density
+    was off by up to 27 km/s (the interface then sampled the wrong side: a 10 MPa pulse in the droplet
+    lost a quarter of its impulse with ``exact``).  The star state and the wave speeds must be those of
+    the consistent states, to the jump's order."""
+    use_backend("cpu", "f64")
+    eos = Tait(**TIN, p_cut=-3e9)
+    rng = np.random.default_rng(5)
+    k = 400
+    p = rng.uniform(-1e6, 1e7, k)
+    u = rng.uniform(-1.0, 1.0, k)
+    dp = rng.normal(0.0, 1.0, k) * 10 ** rng.uniform(-2, 5, k)  # jumps from 0.01 Pa to 0.1 MPa
+    du = rng.normal(0.0, 1.0, k) * 10 ** rng.uniform(-8, -2, k)
+    rows = [_row(eos, p[i], u[i], p[i] + dp[i], u[i] + du[i]) for i in range(k)]
+    off = [list(r) for r in rows]
+    for r in off:
+        r[0] *= 1.0 + 1e-8 * rng.normal()
+        r[4] *= 1.0 + 1e-8 * rng.normal()
+    good, got = _solve(eos, name, rows), _solve(eos, name, off)
+    scale = np.abs(dp) + eos.rho0 * eos.c0 * np.abs(du)
+    assert np.all(np.abs(got[:, 2] - good[:, 2]) <= 1e-3 * scale + 1e-9 * eos.B)
+    assert np.all(np.abs(got[:, 3] - good[:, 3]) < 1.0) and np.all(np.abs(got[:, 4] - good[:, 4]) < 1.0)
+    c = np.array([r[3] for r in rows])
+    assert np.all(np.abs(got[:, 3] - (u - c)) < 2.0) and np.all(np.abs(got[:, 4] - (u + du + c)) < 2.0)
+
+
 def test_registry_names_match_the_schema():
     assert list(RIEMANN) == list(RIEMANN_SOLVERS)
 

@@ -223,11 +223,15 @@ class AcousticSphere:
         r, mu, t = r.ravel(), mu.ravel(), t.ravel()
         out = np.zeros(r.size)
         lmax = int(self.l.max()) + 1
-        pl = legendre(lmax, mu)
+        # the Bessel and Legendre functions at the distinct radii and angles only (a history is one point
+        # at many times), taken to the points by index
+        r_u, r_of = np.unique(r, return_inverse=True)
+        mu_u, mu_of = np.unique(mu, return_inverse=True)
+        pl = legendre(lmax, mu_u)
         omega = self.c0 * self.alpha / self.radius
         for l in np.unique(self.l):
             sel = self.l == l
-            x = np.outer(r, self.alpha[sel]) / self.radius
+            x = np.outer(r_u, self.alpha[sel]) / self.radius
             if part == "p":
                 radial, ang, time = spherical_jn(l, x), pl[l], np.cos(np.outer(t, omega[sel]))
             elif part == "ur":
@@ -235,11 +239,11 @@ class AcousticSphere:
             else:  # u_theta: j_l(x) / x dP_l/dtheta, dP_l/dtheta = -l (P_{l-1} - mu P_l) / sin(theta)
                 safe = np.where(x > 0.0, x, 1.0)
                 radial = np.where(x > 0.0, spherical_jn(l, safe) / safe, 1.0 / 3.0 if l == 1 else 0.0)
-                s = np.sqrt(np.maximum(1.0 - mu * mu, 0.0))
-                ang = (np.where(s > 0.0, -l * (pl[l - 1] - mu * pl[l]) / np.where(s > 0.0, s, 1.0), 0.0)
-                       if l > 0 else np.zeros_like(mu))
+                s = np.sqrt(np.maximum(1.0 - mu_u * mu_u, 0.0))
+                ang = (np.where(s > 0.0, -l * (pl[l - 1] - mu_u * pl[l]) / np.where(s > 0.0, s, 1.0), 0.0)
+                       if l > 0 else np.zeros_like(mu_u))
                 time = np.sin(np.outer(t, omega[sel]))
-            out += ang * np.einsum("ij,ij,j->i", radial, time, self.coef[sel])
+            out += ang[mu_of] * np.einsum("ij,ij,j->i", radial[r_of], time, self.coef[sel])
         return out.reshape(shape)
 
     def pressure(self, r, theta, t) -> np.ndarray:

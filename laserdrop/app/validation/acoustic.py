@@ -13,7 +13,7 @@ depend on how sharp a front is (the reference's pulses are square: the SPH front
 few h and overshoot by a fraction of the jump, so the L1 difference of the histories, reported with
 the peaks, falls only at first order with R/dx).  The centre, where the waves focus, and z = -R/2,
 whose lobes run past any window's end, are reported, not checked.  In rings (axisymmetric,
-R/dx = 100: 15.7k rings) and in 3D (the lattice droplet quartered by its mirror planes, R/dx = 30:
+R/dx = 150: 35.3k rings) and in 3D (the lattice droplet quartered by its mirror planes, R/dx = 30:
 28k particles in the quarter).  Writes ``acoustic/acoustic.{csv,md}`` and ``acoustic/acoustic.png``.
 """
 
@@ -35,7 +35,7 @@ S = "acoustic"
 P_LOAD, DEPTH, T_END, DT_PROBE, WINDOW = 1e7, 5e-6, 20e-9, 0.05e-9, 18e-9
 WEAK = [f"laser.pressure={P_LOAD}", f"laser.depth={DEPTH}", "laser.partial='density'", "eos.p_cut=-3e9",
         "output.render=false"]
-CASES = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=100.0"],
+CASES = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=150.0"],
          "3d": ['domain.symmetry=["x", "y"]', "droplet.preset='custom'", "droplet.resolution=30.0"]}
 QUICK = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=40.0"],
          "3d": ['domain.symmetry=["x", "y"]', "droplet.preset='custom'", "droplet.resolution=16.0"]}
@@ -72,6 +72,8 @@ def case(name: str, over: list[str]) -> tuple[list[dict[str, Any]], Check, tuple
                      "sigma_um": sigma * 1e6, **c})
     top = [r for r in rows if r["z_um"] > 0.0]
     worst = max(abs(r[k] - 1.0) for r in top for k in ("compression_ratio", "tension_ratio"))
+    print(f"  acoustic {name} N={sim.n_body} ({sim.n} simulated), {sim.steps} steps: impulses at z = +R/2 "
+          f"{top[0]['compression_ratio']:.4f} / {top[0]['tension_ratio']:.4f} of the reference")
     check = Check(S, f"acoustic_{name}", f"{'rings' if name == 'rz' else '3D quarter'}, {sim.n_body} particles, "
                   f"0.01 GPa load: compression and tension impulses on the axis at z = +R/2 within {TOL:.0%} of "
                   "linear acoustics (to 18 ns)", worst, worst < TOL, {"rows": rows})

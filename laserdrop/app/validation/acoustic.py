@@ -63,11 +63,11 @@ def case(name: str, over: list[str]) -> tuple[list[dict[str, Any]], Check, tuple
     h = sim.cfg["scheme"]["h_factor"] * sim.initial.spacing
     sigma = KERNEL_SIGMA[sim.cfg["scheme"]["kernel"]] * h
     ref = AcousticSphere.shell(sim.scene.radius, sim.eos.c0, sim.eos.rho0, P_LOAD, DEPTH, 0.0, smooth=sigma)
+    q = ref.on_axis(z[None, :], t[:, None])  # (times, z), evaluated once for the checks and the figure
     rows = []
     win = t <= WINDOW * (1 + 1e-9)
     for k, zk in enumerate(z):
-        q = ref.on_axis(np.full(t.shape, zk), t)
-        c = compare_history(t[win], p[win, k], q[win])
+        c = compare_history(t[win], p[win, k], q[win, k])
         rows.append({"case": name, "z_um": zk * 1e6, "particles": sim.n_body, "simulated": sim.n,
                      "sigma_um": sigma * 1e6, **c})
     top = [r for r in rows if r["z_um"] > 0.0]
@@ -78,8 +78,7 @@ def case(name: str, over: list[str]) -> tuple[list[dict[str, Any]], Check, tuple
                   f"0.01 GPa load: compression and tension impulses on the axis at z = +R/2 within {TOL:.0%} of "
                   "linear acoustics (to 18 ns)", worst, worst < TOL, {"rows": rows})
     lines = [(f"{name} z = {zk * 1e6:+.1f} µm", t * 1e9, p[:, k] * 1e-6) for k, zk in enumerate(z)]
-    lines += [(f"reference z = {zk * 1e6:+.1f} µm", t * 1e9, ref.on_axis(np.full(t.shape, zk), t) * 1e-6)
-              for zk in z]
+    lines += [(f"reference z = {zk * 1e6:+.1f} µm", t * 1e9, q[:, k] * 1e-6) for k, zk in enumerate(z)]
     return rows, check, lines
 
 

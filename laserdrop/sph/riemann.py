@@ -33,6 +33,18 @@ import taichi as ti
 from . import tait_fits
 
 NEWTON_ITERATIONS = 30
+#: Newton's last step, relative to |p| + B, by float precision.  In f32 the residual's round-off (about
+#: eps c0 in velocity) moves p by kPa from one iteration to the next, so 1e-10 is never met there and
+#: every pair would run all NEWTON_ITERATIONS; 1e-5 (40 kPa on tin's B) lies above that noise, and a
+#: quadratically converging step that small leaves an error far below it.
+NEWTON_RTOL = {"f64": 1e-10, "f32": 1e-5}
+
+
+def newton_rtol() -> float:
+    """:data:`NEWTON_RTOL` of the running backend's float precision (read when a kernel compiles)."""
+    from taichi.lang import impl
+
+    return NEWTON_RTOL["f32" if impl.get_runtime().default_fp == ti.f32 else "f64"]
 
 
 @ti.func
@@ -125,7 +137,7 @@ def newton(eos, rho_l, u_l, p_l, c_l, rho_r, u_r, p_r, c_r):
         wr = _wave(eos, p, rho_r, p_r, c_r)
         dp = (wl[0] + wr[0] + du) / (wl[1] + wr[1])
         p_new = ti.max(p - dp, 0.5 * (p + p_vac))
-        converged = ti.abs(p_new - p) <= 1e-10 * (ti.abs(p) + eos.B)
+        converged = ti.abs(p_new - p) <= ti.static(newton_rtol()) * (ti.abs(p) + eos.B)
         p = p_new
         if converged:
             break

@@ -136,6 +136,25 @@ def test_weak_jumps_with_the_schemes_linearised_density(name):
     assert np.all(np.abs(got[:, 3] - (u - c)) < 2.0) and np.all(np.abs(got[:, 4] - (u + du + c)) < 2.0)
 
 
+def test_exact_in_f32_stops_at_its_precision():
+    """In f32, Newton stops at a step of NEWTON_RTOL['f32'] (|p| + B) (the f64 tolerance lies below
+    f32's round-off noise, so every pair ran all iterations); the star pressure keeps f32's accuracy:
+    within 2e-6 of (|p*| + B) of the exact solution on random pairs up to 20 GPa and 300 m/s."""
+    from laserdrop.sph.riemann import NEWTON_RTOL, newton_rtol
+
+    use_backend("cpu", "f32")
+    assert newton_rtol() == NEWTON_RTOL["f32"]
+    eos = Tait(**TIN, p_cut=-1.9e9)
+    ref_eos = Tait(**TIN, p_cut=-np.inf)
+    rng = np.random.default_rng(11)
+    p = rng.uniform(0, 2e10, (60, 2))
+    u = rng.uniform(-300, 300, (60, 2))
+    got = _solve(eos, "exact", [_row(eos, p[k, 0], u[k, 0], p[k, 1], u[k, 1]) for k in range(60)])
+    for k in range(60):
+        st = exact.star_state(eos.density(p[k, 0]), u[k, 0], eos.density(p[k, 1]), u[k, 1], ref_eos)
+        assert abs(got[k, 2] - st.p) <= 2e-6 * (abs(st.p) + eos.B), (k, got[k, 2], st.p)
+
+
 def test_registry_names_match_the_schema():
     assert list(RIEMANN) == list(RIEMANN_SOLVERS)
 

@@ -193,6 +193,16 @@ class Run:
         for k, old, new in checkpoint.free_changes(m["cfg"], self.cfg):
             self.log.write(f"changed on resume: {k} = {old!r} -> {new!r}")
 
+    def _layout(self) -> str:
+        """What is simulated of the body, for the log: the kept part of its mirror planes, or its rings (an
+        axisymmetric run, where ``domain.symmetry`` names only z = 0: x = 0 and y = 0 hold by themselves)."""
+        sim = self.sim
+        names = ("r", "z") if sim.axisymmetric else ("x", "y", "z")
+        planes = ", ".join(f"{names[a]} = 0" for a in sim.planes)
+        parts = (["rings of the (r, z) half-plane"] if sim.axisymmetric else []) + (
+            [f"simulated: {sim.n}, mirror plane{'s' if len(sim.planes) > 1 else ''} {planes}"] if sim.planes else [])
+        return f" ({'; '.join(parts)})" if parts else ""
+
     def _header(self, how: str) -> None:
         b, log, cfg = backend.current(), self.log, self.cfg
         log.write(f"==== laserdrop run: {how}")
@@ -203,9 +213,7 @@ class Run:
                   f"threads {b.threads if b.threads else 'all cores'}")
         log.write(f"machine: {platform.node()}, {platform.platform()}, "
                   f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-        sym = cfg.get("domain", {}).get("symmetry", [])
-        kept = (f" (simulated: {self.sim.n}, mirror planes {', '.join(f'{a} = 0' for a in sym)})" if sym else "")
-        log.write(f"scene: {cfg['scene']} {cfg.get('title', '')!r}, {self.sim.n_body} particles{kept}, "
+        log.write(f"scene: {cfg['scene']} {cfg.get('title', '')!r}, {self.sim.n_body} particles{self._layout()}, "
                   f"end {cfg['time']['end']:g} s")
         for note in self.sim.scene.notes:
             log.warning(f"scene note: {note}")

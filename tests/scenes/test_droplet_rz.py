@@ -80,7 +80,8 @@ def test_axisymmetric_droplet_runs_and_conserves_mass():
 def test_a_ring_run_writes_revolved_frames_and_its_axial_momentum(tmp_path):
     """output.revolved: revolved_NNNN.vtu holds the rings as 3D particles, with the rings' mass and
     their laser tag (refused for a cartesian run); summary.json's momentum is the rings' 3D momentum
-    (0, 0, sum m u_z), conserved to round-off, although sum m u_r changes with the hoop force."""
+    (0, 0, sum m u_z), conserved to round-off, although sum m u_r changes with the hoop force; run.log
+    says the run is of rings (the scene file's mirror planes x = 0, y = 0 hold by themselves there)."""
     import pytest
 
     from laserdrop.app.runner import run
@@ -90,8 +91,11 @@ def test_a_ring_run_writes_revolved_frames_and_its_axial_momentum(tmp_path):
     use_backend("cpu", "f64")
     cfg = scenes.resolve({"scene": "droplet"}, [RZ, "droplet.preset='custom'", "droplet.resolution=8.0",
                                                 "time.end=2e-9", "output.frames=1", "output.render=false",
-                                                "output.revolved=true", "output.background=false"])
+                                                "output.revolved=true", "output.background=false",
+                                                'domain.symmetry=["x", "y"]'])
     summary = run(cfg, tmp_path / "run", quiet=True)
+    scene_line = next(x for x in (tmp_path / "run" / "run.log").read_text().splitlines() if " scene: " in x)
+    assert f"{summary['particles']} particles (rings of the (r, z) half-plane)," in scene_line, scene_line
     assert summary["momentum_drift_rel"] < 1e-13
     assert summary["end"]["momentum"][:2] == [0.0, 0.0] and summary["end"]["momentum_scale"] > 0.0
     rings = frame_fields(tmp_path / "run" / "particles_0001.vtu", 3)

@@ -3,8 +3,8 @@
     python bench/newton_rtol.py [PAIRS]          (default 200,000 random pairs; cpu, one thread)
 
 Each configuration runs in its own process (the tolerance is read when the kernel compiles): f32 with
-the f64 tolerance (1e-10, what f32 used before it had its own), f32 with ``NEWTON_RTOL['f32']``, and
-f64.  Pairs: tin states with p uniform in [0, 20] GPa and u in [-300, 300] m/s on each side.  Printed:
+the f64 tolerance (1e-10), f32 with ``NEWTON_RTOL['f32']``, and f64.  Pairs: tin states with p uniform
+in [0, 20] GPa and u in [-300, 300] m/s on each side.  Printed:
 the best of three walls of :func:`~laserdrop.sph.riemann.evaluate` (after a compiling call) and the
 largest |p* - p*_exact| / (|p*_exact| + B) over every 1000th pair against
 :mod:`laserdrop.reference.tait_riemann`.

@@ -138,7 +138,7 @@ def test_weak_jumps_with_the_schemes_linearised_density(name):
 
 def test_exact_in_f32_stops_at_its_precision():
     """In f32, Newton stops at a step of NEWTON_RTOL['f32'] (|p| + B) (the f64 tolerance lies below
-    f32's round-off noise, so every pair ran all iterations); the star pressure keeps f32's accuracy:
+    f32's round-off noise: with it every pair would run all iterations); the star pressure keeps f32's accuracy:
     within 2e-6 of (|p*| + B) of the exact solution on random pairs up to 20 GPa and 300 m/s."""
     from laserdrop.sph.riemann import NEWTON_RTOL, newton_rtol
 

@@ -94,3 +94,25 @@ def test_a_nucleus_held_by_surface_tension_is_reported_not_compared(tmp_path, mo
     check = rayleigh.suite(tmp_path, quick=True)[0]
     assert check.detail["not_growing_R0"] == [10e-9]  # 2 sigma / R = 110 MPa > |p_cut|: it stays a nucleus
     assert check.passed and check.value < 0.05, check
+
+
+def test_the_acoustic_probe_sees_the_quarter_as_the_whole_body():
+    """acoustic.axis_fields: the quarter's particles within a support of the z axis, unfolded, give the
+    whole body's interpolation on the axis (through the loaded shell, where the pressure jumps)."""
+    import numpy as np
+
+    from laserdrop import scenes
+    from laserdrop.app.simulation import Simulation
+    from laserdrop.app.validation import acoustic
+
+    cfg = scenes.resolve({"scene": "droplet"}, [*acoustic.WEAK, 'domain.symmetry=["x", "y"]',
+                                                "droplet.preset='custom'", "droplet.resolution=12.0"])
+    sim = Simulation(cfg)
+    near = acoustic.axis_fields(sim)
+    assert len(near["x"]) < len(sim.fields()["x"]) / 4
+    z = np.linspace(-1.0, 1.0, 81) * sim.scene.radius
+    pts = np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1)
+    a, b = sim.scene._interpolate(near, pts), sim.scene._interpolate(sim.fields(), pts)
+    assert np.nanmax(b["pressure"]) > 0.5 * acoustic.P_LOAD  # the shell is on the axis
+    for k in ("pressure", "density"):
+        assert np.allclose(a[k], b[k], rtol=1e-12, atol=1e-9 * acoustic.P_LOAD, equal_nan=True), k

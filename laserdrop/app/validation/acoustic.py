@@ -25,8 +25,10 @@ from typing import Any
 import numpy as np
 
 from ... import scenes
+from ...analysis.kernels_np import SUPPORT
 from ...io import tables
 from ...reference.acoustic_sphere import KERNEL_SIGMA, AcousticSphere, compare_history
+from ...scenes import symmetry
 from ...viz.charts import overlay_plot
 from ..simulation import Simulation
 from .common import Check
@@ -42,19 +44,30 @@ QUICK = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "dr
 TOL = 0.05
 
 
+def axis_fields(sim: Simulation) -> dict[str, np.ndarray]:
+    """The fields a probe on the z axis sees.  With mirror planes in 3D: the kept part's particles within
+    a kernel support (2 h) of the axis, unfolded (the whole body's other particles are out of its reach;
+    unfolding and searching all of them at every probe time would cost more than the steps)."""
+    if sim.axisymmetric or not sim.planes:
+        return sim.fields()
+    f = sim.fields(whole=False)
+    near = np.hypot(f["x"][:, 0], f["x"][:, 1]) <= SUPPORT * f["h"].max()
+    return symmetry.unfold({k: v[near] for k, v in f.items()}, sim.planes, sim.dim)
+
+
 def histories(over: list[str]) -> tuple[Simulation, np.ndarray, np.ndarray, np.ndarray]:
     """Run the weak-load droplet of ``over``; (simulation, times [s], probe z [m], pressure (times, z))."""
     cfg = scenes.resolve({"scene": "droplet"}, [*WEAK, *over, f"time.end={T_END}"])
     sim = Simulation(cfg)
     z = np.array([0.5, 0.0, -0.5]) * sim.scene.radius
     pts = np.stack([np.zeros(3), np.zeros(3), z], axis=1)
-    times, rows = [0.0], [sim.scene._interpolate(sim.fields(), pts)["pressure"]]
+    times, rows = [0.0], [sim.scene._interpolate(axis_fields(sim), pts)["pressure"]]
     t = 0.0
     while t < T_END * (1 - 1e-9):
         t = min(t + DT_PROBE, T_END)
         sim.advance_to(t)
         times.append(sim.t)
-        rows.append(sim.scene._interpolate(sim.fields(), pts)["pressure"])
+        rows.append(sim.scene._interpolate(axis_fields(sim), pts)["pressure"])
     return sim, np.array(times), z, np.array(rows)
 
 

@@ -96,6 +96,7 @@ def test_a_nucleus_held_by_surface_tension_is_reported_not_compared(tmp_path, mo
     assert check.passed and check.value < 0.05, check
 
 
+@pytest.mark.slow
 def test_the_acoustic_probe_sees_the_quarter_as_the_whole_body():
     """acoustic.axis_fields: the quarter's particles within a support of the z axis, unfolded, give the
     whole body's interpolation on the axis (through the loaded shell, where the pressure jumps)."""
@@ -116,3 +117,41 @@ def test_the_acoustic_probe_sees_the_quarter_as_the_whole_body():
     assert np.nanmax(b["pressure"]) > 0.5 * acoustic.P_LOAD  # the shell is on the axis
     for k in ("pressure", "density"):
         assert np.allclose(a[k], b[k], rtol=1e-12, atol=1e-9 * acoustic.P_LOAD, equal_nan=True), k
+
+
+@pytest.mark.slow
+def test_an_acoustic_case_stopped_and_resumed_is_the_uninterrupted_one(tmp_path, monkeypatch):
+    """acoustic.histories with a work folder: Ctrl-C saves the state and the histories so far; the same
+    call goes on from there, and the histories are the uninterrupted ones bitwise (one thread); the
+    checkpoints are gone when the case ends, and another case is refused in that folder."""
+    import numpy as np
+
+    from laserdrop.app.simulation import Simulation
+    from laserdrop.app.validation import acoustic
+    from laserdrop.errors import OutputError
+    from laserdrop.io import checkpoint
+
+    use_backend("cpu", "f64", threads=1)
+    monkeypatch.setattr(acoustic, "T_END", 1e-9)  # 20 probe times
+    over = ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=12.0"]
+    _, t_ref, _, p_ref = acoustic.histories(over)
+
+    calls, advance = [0], Simulation.advance_to
+
+    def stop_at_the_8th(self, t_end, on_step=None):
+        calls[0] += 1
+        if calls[0] == 8:
+            raise KeyboardInterrupt
+        advance(self, t_end, on_step)
+
+    work = tmp_path / "work"
+    monkeypatch.setattr(Simulation, "advance_to", stop_at_the_8th)
+    with pytest.raises(KeyboardInterrupt):
+        acoustic.histories(over, work)
+    monkeypatch.setattr(Simulation, "advance_to", advance)
+    assert len(checkpoint.list_checkpoints(work)) == 1
+    with pytest.raises(OutputError, match="choose another folder"):
+        acoustic.histories([*over[:2], "droplet.resolution=14.0"], work)
+    sim, t, _, p = acoustic.histories(over, work)
+    assert sim.t == t_ref[-1] and np.array_equal(t, t_ref) and np.array_equal(p, p_ref)
+    assert checkpoint.list_checkpoints(work) == [] and not checkpoint.folder(work).exists()

@@ -19,6 +19,7 @@ R/dx = 150: 35.3k rings) and in 3D (the lattice droplet quartered by its mirror 
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,8 @@ import numpy as np
 
 from ... import scenes
 from ...analysis.kernels_np import SUPPORT
-from ...io import tables
+from ...errors import OutputError
+from ...io import checkpoint, tables
 from ...reference.acoustic_sphere import KERNEL_SIGMA, AcousticSphere, compare_history
 from ...scenes import symmetry
 from ...viz.charts import overlay_plot
@@ -55,24 +57,65 @@ def axis_fields(sim: Simulation) -> dict[str, np.ndarray]:
     return symmetry.unfold({k: v[near] for k, v in f.items()}, sim.planes, sim.dim)
 
 
-def histories(over: list[str]) -> tuple[Simulation, np.ndarray, np.ndarray, np.ndarray]:
-    """Run the weak-load droplet of ``over``; (simulation, times [s], probe z [m], pressure (times, z))."""
+def histories(over: list[str], work: Path | None = None, every_minutes: float = 10.0
+              ) -> tuple[Simulation, np.ndarray, np.ndarray, np.ndarray]:
+    """Run the weak-load droplet of ``over``; (simulation, times [s], probe z [m], pressure (times, z)).
+
+    With ``work`` (a folder), a case too long for one sitting: the state and the histories so far are
+    saved there every ``every_minutes`` of wall time and on Ctrl-C (which then stops the call), and a
+    call with the same ``over`` and ``work`` goes on from the newest (bitwise, with one thread); the
+    checkpoints are removed when the case ends."""
     cfg = scenes.resolve({"scene": "droplet"}, [*WEAK, *over, f"time.end={T_END}"])
     sim = Simulation(cfg)
     z = np.array([0.5, 0.0, -0.5]) * sim.scene.radius
     pts = np.stack([np.zeros(3), np.zeros(3), z], axis=1)
     times, rows = [0.0], [sim.scene._interpolate(axis_fields(sim), pts)["pressure"]]
-    t = 0.0
-    while t < T_END * (1 - 1e-9):
-        t = min(t + DT_PROBE, T_END)
-        sim.advance_to(t)
-        times.append(sim.t)
-        rows.append(sim.scene._interpolate(axis_fields(sim), pts)["pressure"])
+    if work is not None and checkpoint.list_checkpoints(work):
+        times, rows = _resume(sim, work, over)
+    saved = time.monotonic()
+    t = times[-1]
+    try:
+        while t < T_END * (1 - 1e-9):
+            t = min(t + DT_PROBE, T_END)
+            sim.advance_to(t)
+            times.append(sim.t)
+            rows.append(sim.scene._interpolate(axis_fields(sim), pts)["pressure"])
+            if work is not None and time.monotonic() - saved > 60.0 * every_minutes:
+                _save(sim, work, over, times, rows)
+                saved = time.monotonic()
+    except KeyboardInterrupt:
+        if work is not None:
+            print(f"  acoustic: stopped at t = {times[-1]:.4g} s; the same call goes on from "
+                  f"{_save(sim, work, over, times, rows)}")
+        raise
+    if work is not None:
+        for p in checkpoint.list_checkpoints(work):
+            p.unlink()
+        if checkpoint.folder(work).is_dir() and not any(checkpoint.folder(work).iterdir()):
+            checkpoint.folder(work).rmdir()
     return sim, np.array(times), z, np.array(rows)
 
 
-def case(name: str, over: list[str]) -> tuple[list[dict[str, Any]], Check, tuple]:
-    sim, t, z, p = histories(over)
+def _save(sim: Simulation, work: Path, over: list[str], times: list[float], rows: list[np.ndarray]) -> Path:
+    st = sim.state()
+    arrays = {**{f"state_{k}": v for k, v in st.pop("arrays").items()}, "probe_t": np.array(times),
+              "probe_p": np.array(rows)}
+    return checkpoint.save(work, arrays, {"steps": sim.steps, "over": list(over), "sim": st})
+
+
+def _resume(sim: Simulation, work: Path, over: list[str]) -> tuple[list[float], list[np.ndarray]]:
+    ck = checkpoint.latest(work)
+    if ck.meta.get("over") != list(over):
+        raise OutputError(f"acoustic: the checkpoint in {str(work)!r} is of the case {ck.meta.get('over')!r}, "
+                          f"not {list(over)!r}; choose another folder")
+    sim.load_state({**ck.meta["sim"], "arrays": {k[6:]: v for k, v in ck.arrays.items() if k.startswith("state_")}})
+    print(f"  acoustic: resumed from {ck.path} (t = {sim.t:.4g} s)")
+    return list(ck.arrays["probe_t"]), list(ck.arrays["probe_p"])
+
+
+def case(name: str, over: list[str], work: Path | None = None) -> tuple[list[dict[str, Any]], Check, tuple]:
+    """One geometry of the suite (``work``: see :func:`histories`); (rows, check, the figure's lines)."""
+    sim, t, z, p = histories(over, work)
     h = sim.cfg["scheme"]["h_factor"] * sim.initial.spacing
     sigma = KERNEL_SIGMA[sim.cfg["scheme"]["kernel"]] * h
     ref = AcousticSphere.shell(sim.scene.radius, sim.eos.c0, sim.eos.rho0, P_LOAD, DEPTH, 0.0, smooth=sigma)

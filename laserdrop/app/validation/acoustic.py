@@ -81,12 +81,14 @@ def histories(over: list[str], work: Path | None = None, every_minutes: float = 
             times.append(sim.t)
             rows.append(sim.scene._interpolate(axis_fields(sim), pts)["pressure"])
             if work is not None and time.monotonic() - saved > 60.0 * every_minutes:
-                _save(sim, work, over, times, rows)
+                path = _save(sim, work, over, times, rows)
+                print(f"  acoustic: t = {sim.t * 1e9:.2f} of {T_END * 1e9:g} ns, step {sim.steps}; saved {path}",
+                      flush=True)
                 saved = time.monotonic()
     except KeyboardInterrupt:
         if work is not None:
             print(f"  acoustic: stopped at t = {times[-1]:.4g} s; the same call goes on from "
-                  f"{_save(sim, work, over, times, rows)}")
+                  f"{_save(sim, work, over, times, rows)}", flush=True)
         raise
     if work is not None:
         for p in checkpoint.list_checkpoints(work):

@@ -10,32 +10,27 @@ SIGTERM; the same command goes on from there (one thread: bitwise).  At the end:
 """
 
 import json
-import signal
 import sys
 import time
 from pathlib import Path
 
 from laserdrop import backend
+from laserdrop.app.runner import Interrupted
 from laserdrop.app.validation import acoustic
 
 GEOMETRY = {"rz": ['domain.geometry="axisymmetric"'], "3d": ['domain.symmetry=["x", "y"]']}
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 def main() -> None:
     geometry, res, work = sys.argv[1], float(sys.argv[2]), Path(sys.argv[3])
     threads = int(sys.argv[4]) if len(sys.argv) > 4 else 1
     backend.init("cpu", "f64", threads=threads)
-    signal.signal(signal.SIGTERM, _interrupt)
     work.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     try:
         rows, check, _ = acoustic.case(geometry, [*GEOMETRY[geometry], "droplet.preset='custom'",
                                                   f"droplet.resolution={res}"], work)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted):
         sys.exit(130)
     out = {"geometry": geometry, "resolution": res, "threads": threads, "wall_s_this_call": time.perf_counter() - t0,
            "worst": check.value, "passed": check.passed, "rows": rows}

@@ -65,7 +65,7 @@ class Interrupted(Exception):
         return 128 + self.signum
 
 
-class _Stop:
+class Stop:
     """SIGINT / SIGTERM set a flag the step loop checks; a second signal stops at once."""
 
     def __init__(self):
@@ -98,7 +98,7 @@ def run(cfg: dict[str, Any], run_dir: Path, overwrite: bool = False, quiet: bool
     """
     run_dir = Path(run_dir)
     log = RunLog()
-    with _Stop() as stop:
+    with Stop() as stop:
         prepare_run_dir(run_dir, overwrite, resume)
         r = Run(cfg, run_dir, log, stop, quiet=quiet, command=command)
         try:
@@ -121,7 +121,7 @@ def run(cfg: dict[str, Any], run_dir: Path, overwrite: bool = False, quiet: bool
 class Run:
     """One run of a resolved scene into a run directory: the loop over output frames with callbacks."""
 
-    def __init__(self, cfg: dict[str, Any], run_dir: Path, log: RunLog, stop: _Stop, quiet: bool = False,
+    def __init__(self, cfg: dict[str, Any], run_dir: Path, log: RunLog, stop: Stop, quiet: bool = False,
                  command: str = ""):
         self.cfg, self.dir, self.log, self.stop, self.command = cfg, Path(run_dir), log, stop, command
         self.times = output_times(cfg)

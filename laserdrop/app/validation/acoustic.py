@@ -19,6 +19,7 @@ R/dx = 150: 35.3k rings) and in 3D (the lattice droplet quartered by its mirror 
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ from ...io import checkpoint, tables
 from ...reference.acoustic_sphere import KERNEL_SIGMA, AcousticSphere, compare_history
 from ...scenes import symmetry
 from ...viz.charts import overlay_plot
+from ..runner import Stop
 from ..simulation import Simulation
 from .common import Check
 
@@ -62,7 +64,8 @@ def histories(over: list[str], work: Path | None = None, every_minutes: float = 
     """Run the weak-load droplet of ``over``; (simulation, times [s], probe z [m], pressure (times, z)).
 
     With ``work`` (a folder), a case too long for one sitting: the state and the histories so far are
-    saved there every ``every_minutes`` of wall time and on Ctrl-C (which then stops the call), and a
+    saved there every ``every_minutes`` of wall time and on SIGINT (Ctrl-C) or SIGTERM, taken at the next
+    probe time (then KeyboardInterrupt stops the call; a second signal stops at once, unsaved), and a
     call with the same ``over`` and ``work`` goes on from the newest (bitwise, with one thread); the
     checkpoints are removed when the case ends."""
     cfg = scenes.resolve({"scene": "droplet"}, [*WEAK, *over, f"time.end={T_END}"])
@@ -74,22 +77,26 @@ def histories(over: list[str], work: Path | None = None, every_minutes: float = 
         times, rows = _resume(sim, work, over)
     saved = time.monotonic()
     t = times[-1]
-    try:
-        while t < T_END * (1 - 1e-9):
-            t = min(t + DT_PROBE, T_END)
-            sim.advance_to(t)
-            times.append(sim.t)
-            rows.append(sim.scene._interpolate(axis_fields(sim), pts)["pressure"])
-            if work is not None and time.monotonic() - saved > 60.0 * every_minutes:
-                path = _save(sim, work, over, times, rows)
-                print(f"  acoustic: t = {sim.t * 1e9:.2f} of {T_END * 1e9:g} ns, step {sim.steps}; saved {path}",
-                      flush=True)
-                saved = time.monotonic()
-    except KeyboardInterrupt:
-        if work is not None:
-            print(f"  acoustic: stopped at t = {times[-1]:.4g} s; the same call goes on from "
-                  f"{_save(sim, work, over, times, rows)}", flush=True)
-        raise
+    # with a work folder, SIGINT / SIGTERM set a flag, acted on between probe times (a consistent state)
+    with Stop() if work is not None else contextlib.nullcontext() as stop:
+        try:
+            while t < T_END * (1 - 1e-9):
+                t = min(t + DT_PROBE, T_END)
+                sim.advance_to(t)
+                times.append(sim.t)
+                rows.append(sim.scene._interpolate(axis_fields(sim), pts)["pressure"])
+                if stop is not None and stop.signum:
+                    raise KeyboardInterrupt
+                if work is not None and time.monotonic() - saved > 60.0 * every_minutes:
+                    path = _save(sim, work, over, times, rows)
+                    print(f"  acoustic: t = {sim.t * 1e9:.2f} of {T_END * 1e9:g} ns, step {sim.steps}; saved {path}",
+                          flush=True)
+                    saved = time.monotonic()
+        except KeyboardInterrupt:
+            if work is not None:
+                print(f"  acoustic: stopped at t = {times[-1]:.4g} s; the same call goes on from "
+                      f"{_save(sim, work, over, times, rows)}", flush=True)
+            raise
     if work is not None:
         for p in checkpoint.list_checkpoints(work):
             p.unlink()

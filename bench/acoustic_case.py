@@ -18,8 +18,6 @@ from laserdrop import backend
 from laserdrop.app.runner import Interrupted
 from laserdrop.app.validation import acoustic
 
-GEOMETRY = {"rz": ['domain.geometry="axisymmetric"'], "3d": ['domain.symmetry=["x", "y"]']}
-
 
 def main() -> None:
     geometry, res, work = sys.argv[1], float(sys.argv[2]), Path(sys.argv[3])
@@ -28,8 +26,7 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     try:
-        rows, check, _ = acoustic.case(geometry, [*GEOMETRY[geometry], "droplet.preset='custom'",
-                                                  f"droplet.resolution={res}"], work)
+        rows, check, _ = acoustic.case(geometry, acoustic.setup(geometry, res), work)
     except (KeyboardInterrupt, Interrupted):
         sys.exit(130)
     out = {"geometry": geometry, "resolution": res, "threads": threads, "wall_s_this_call": time.perf_counter() - t0,

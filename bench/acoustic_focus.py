@@ -30,7 +30,6 @@ from laserdrop import backend
 from laserdrop.app.validation import acoustic
 from laserdrop.reference.acoustic_sphere import KERNEL_SIGMA, AcousticSphere, compare_history
 
-GEOMETRY = {"rz": ['domain.geometry="axisymmetric"'], "3d": ['domain.symmetry=["x", "y"]']}
 LAGS = {"+R/2, 2-6 ns (direct)": (0, 2e-9, 6e-9), "+R/2, 14-18 ns (from the rim, across the axis)": (0, 14e-9, 18e-9),
         "-R/2, 14-18 ns (past the centre)": (2, 14e-9, 18e-9)}
 FINE = 20
@@ -50,8 +49,7 @@ def total_variation(p: np.ndarray) -> float:
 
 def case(geometry: str, res: float, over: list[str]) -> str:
     t0 = time.perf_counter()
-    sim, t, z, p = acoustic.histories([*GEOMETRY[geometry], "droplet.preset='custom'", f"droplet.resolution={res}",
-                                       *over])
+    sim, t, z, p = acoustic.histories([*acoustic.setup(geometry, res), *over])
     sigma = KERNEL_SIGMA[sim.cfg["scheme"]["kernel"]] * sim.cfg["scheme"]["h_factor"] * sim.initial.spacing
     ref = AcousticSphere.shell(sim.scene.radius, sim.eos.c0, sim.eos.rho0, acoustic.P_LOAD, acoustic.DEPTH, 0.0,
                                smooth=sigma)

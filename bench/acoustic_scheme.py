@@ -29,7 +29,7 @@ def main() -> None:
     res = float(sys.argv[1]) if len(sys.argv) > 1 else 40.0
     threads = int(sys.argv[2]) if len(sys.argv) > 2 else 1
     backend.init("cpu", "f64", threads=threads)
-    base = ['domain.geometry="axisymmetric"', "droplet.preset='custom'", f"droplet.resolution={res}"]
+    base = acoustic.setup("rz", res)
     lines = [f"rings, R/dx {res:g}: impulses over the reference's", "",
              "| variant | compression, z = +R/2 | tension, z = +R/2 | compression, centre | wall [s] |",
              "|---|---|---|---|---|"]

@@ -30,6 +30,7 @@ the moving interface (:func:`interface_state`).  A barotropic liquid has no cont
 
 import taichi as ti
 
+from .. import backend
 from . import tait_fits
 
 NEWTON_ITERATIONS = 30
@@ -42,9 +43,7 @@ NEWTON_RTOL = {"f64": 1e-10, "f32": 1e-5}
 
 def newton_rtol() -> float:
     """:data:`NEWTON_RTOL` of the running backend's float precision (read when a kernel compiles)."""
-    from taichi.lang import impl
-
-    return NEWTON_RTOL["f32" if impl.get_runtime().default_fp == ti.f32 else "f64"]
+    return NEWTON_RTOL[backend.current().precision]
 
 
 @ti.func
@@ -332,9 +331,8 @@ def evaluate(name: str, eos, states):
     For tests and validation: one kernel per solver and liquid, compiled on the first call (the rows are
     ndarray arguments, in the backend's float precision)."""
     import numpy as np
-    from taichi.lang import impl
 
-    dtype = np.float32 if impl.get_runtime().default_fp == ti.f32 else np.float64
+    dtype = {"f32": np.float32, "f64": np.float64}[backend.current().precision]
     states = np.ascontiguousarray(np.asarray(states, dtype=np.float64).reshape(-1, 8), dtype=dtype)
     out = np.zeros((states.shape[0], 5), dtype=dtype)
     if states.shape[0]:

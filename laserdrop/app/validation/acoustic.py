@@ -41,10 +41,16 @@ S = "acoustic"
 P_LOAD, DEPTH, T_END, DT_PROBE, WINDOW = 1e7, 5e-6, 20e-9, 0.05e-9, 18e-9
 WEAK = [f"laser.pressure={P_LOAD}", f"laser.depth={DEPTH}", "laser.partial='density'", "eos.p_cut=-3e9",
         "output.render=false"]
-CASES = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=150.0"],
-         "3d": ['domain.symmetry=["x", "y"]', "droplet.preset='custom'", "droplet.resolution=30.0"]}
-QUICK = {"rz": ['domain.geometry="axisymmetric"', "droplet.preset='custom'", "droplet.resolution=40.0"],
-         "3d": ['domain.symmetry=["x", "y"]', "droplet.preset='custom'", "droplet.resolution=16.0"]}
+GEOMETRY = {"rz": ['domain.geometry="axisymmetric"'], "3d": ['domain.symmetry=["x", "y"]']}  # rings, 3D quarter
+
+
+def setup(geometry: str, resolution: float) -> list[str]:
+    """The scene keys of a case: ``geometry`` ("rz" or "3d") at R/dx = ``resolution``."""
+    return [*GEOMETRY[geometry], "droplet.preset='custom'", f"droplet.resolution={float(resolution)}"]
+
+
+CASES = {"rz": setup("rz", 150), "3d": setup("3d", 30)}
+QUICK = {"rz": setup("rz", 40), "3d": setup("3d", 16)}
 TOL = 0.05
 
 
